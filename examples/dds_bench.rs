@@ -15,8 +15,10 @@
 //! * end-to-end latency from a water sample's arrival at a subscriber to the arrival of the
 //!   first estimate that includes it (same stamp), p50 and p99, over every ASV event.
 //!
-//! Each case runs on a domain of its own (150, 151). Run it inside a private network
-//! namespace to be sure nothing leaves the machine:
+//! Each fleet runs with the miopic, KNN and VAE estimators (`vae`: the shipped model for the
+//! fleet under `models/`, so run it from the repository root), each case on a domain of its
+//! own (150–155). Run it inside a private network namespace to be sure nothing leaves the
+//! machine:
 //! `unshare -n sh -c 'ip link set lo up && target/release/examples/dds_bench'`.
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
@@ -166,7 +168,7 @@ fn case(name: &str, overrides: Vec<String>, events: u64, domain: u16) -> Result<
     lat.sort_by(f64::total_cmp);
     let (n_asv, n_drone) = plan.fleet_size();
     println!(
-        "{name:<10} {n_asv:>3}+{n_drone:<3} events {:>5}  headless {:>9.0} ev/s  DDS {:>7.1} ev/s (wall incl. start {:.1} s)  estimates {:>7.1} /s ({} seen)  sample→estimate p50 {:.2} ms p99 {:.2} ms ({} events)",
+        "{name:<15} {n_asv:>3}+{n_drone:<3} events {:>5}  headless {:>9.0} ev/s  DDS {:>7.1} ev/s (wall incl. start {:.1} s)  estimates {:>7.1} /s ({} seen)  sample→estimate p50 {:.2} ms p99 {:.2} ms ({} events)",
         live.world.events.len(),
         headless,
         rate,
@@ -188,16 +190,26 @@ fn main() -> Result<()> {
         .collect();
     let small = args.first().copied().unwrap_or(500);
     let large = args.get(1).copied().unwrap_or(200);
-    case("default", Vec::new(), small, 150)?;
     let map = hetpatrol_grid::default_lake();
-    case(
-        "large",
-        vec![
-            format!("world_sim:asv_starts:={}", spread(map, 40, 0)),
-            format!("world_sim:drone_starts:={}", spread(map, 10, 7)),
-        ],
-        large,
-        151,
-    )?;
+    let large_fleet = [
+        format!("world_sim:asv_starts:={}", spread(map, 40, 0)),
+        format!("world_sim:drone_starts:={}", spread(map, 10, 7)),
+    ];
+    // The estimator decides the latency: miopic is the bare transport, `vae` the shipped
+    // VAE-UNet (imagine(10) per state), knn the libtorch-free fallback.
+    let mut domain = 150;
+    for estimator in ["miopic", "knn", "vae"] {
+        let pick = format!("estimator:estimator:={estimator}");
+        case(
+            &format!("default/{estimator}"),
+            vec![pick.clone()],
+            small,
+            domain,
+        )?;
+        let mut overrides = large_fleet.to_vec();
+        overrides.push(pick);
+        case(&format!("large/{estimator}"), overrides, large, domain + 1)?;
+        domain += 2;
+    }
     Ok(())
 }

@@ -436,9 +436,10 @@ pub fn render_episode(
         drone_trails: &drone_trails,
         asv_idleness: fleet.idleness().asv(),
         total_idleness: fleet.idleness().total(),
-        miopic: obs.miopic(),
+        miopic: Some(obs.miopic()),
         visited: obs.visited().as_slice(),
         camera_side: params.world.influence_side,
+        estimate: None,
     };
     render_png(&scene, path)
 }

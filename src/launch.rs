@@ -570,7 +570,13 @@ fn write_outputs(
     let mut asv_trails = seen.asv_trails.clone();
     let mut drone_trails = seen.drone_trails.clone();
     let visited_from_trails;
-    type Fields<'a> = (&'a [f32], &'a [f32], &'a [f32], &'a [f32], &'a [bool]);
+    type Fields<'a> = (
+        &'a [f32],
+        Option<&'a [f32]>,
+        &'a [f32],
+        &'a [f32],
+        &'a [bool],
+    );
     let (truth, miopic, ia, it, visited): Fields<'_> = match exact {
         Some(r) => {
             let w = &r.world;
@@ -578,7 +584,7 @@ fn write_outputs(
             drone_trails = drone_trails_from_events(&w.events, &plan.params);
             (
                 w.world.truth().values(),
-                r.observations.miopic(),
+                Some(r.observations.miopic()),
                 r.coordinator.idleness().asv(),
                 r.coordinator.idleness().total(),
                 r.observations.visited().as_slice(),
@@ -599,7 +605,7 @@ fn write_outputs(
             visited_from_trails = mask;
             (
                 seen.truth.as_deref().unwrap_or(&zeros),
-                seen.estimate.as_deref().unwrap_or(&zeros),
+                None,
                 seen.asv_idleness.as_deref().unwrap_or(&ones),
                 seen.total_idleness.as_deref().unwrap_or(&ones),
                 visited_from_trails.as_slice(),
@@ -624,6 +630,7 @@ fn write_outputs(
         miopic,
         visited,
         camera_side: plan.params.world.influence_side,
+        estimate: seen.estimate.as_deref(),
     };
     render_png(&scene, &a.png)?;
     if let Some(r) = exact {

@@ -1,8 +1,9 @@
 //! PNG renders of the fleet's state, for people.
 //!
-//! One image: a title line over a 4×2 grid of panels — navigation map, ground truth, fleet,
-//! ASV idleness, total idleness, miopic map, visited mask — and an eighth slot holding the
-//! shared 0..1 colour bar and the legend. Row 0 of the grid is at the top (north up).
+//! One image: a title line over a 4×2 grid of panels — navigation map (or, when the scene
+//! has one, the estimator's importance estimate), ground truth, fleet, ASV idleness, total
+//! idleness, miopic map, visited mask — and an eighth slot holding the shared 0..1 colour
+//! bar and the legend. Row 0 of the grid is at the top (north up).
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -30,12 +31,16 @@ pub struct Scene<'a> {
     pub asv_idleness: &'a [f32],
     /// Total idleness.
     pub total_idleness: &'a [f32],
-    /// Miopic map.
-    pub miopic: &'a [f32],
+    /// Miopic map; `None` when the renderer did not observe it (a multi-process launch
+    /// sees only what is published), drawn as a grey panel so it is not mistaken for data.
+    pub miopic: Option<&'a [f32]>,
     /// Visited mask.
     pub visited: &'a [bool],
     /// Drone camera side, to outline the last snapshot.
     pub camera_side: usize,
+    /// The published importance estimate, shown in place of the navigation map: the panel a
+    /// person compares with the ground truth beside it.
+    pub estimate: Option<&'a [f32]>,
 }
 
 /// Writes `scene` as a PNG.
@@ -288,8 +293,13 @@ fn check(scene: &Scene<'_>) -> Result<()> {
     check_len("truth", scene.truth.len(), map)?;
     check_len("asv_idleness", scene.asv_idleness.len(), map)?;
     check_len("total_idleness", scene.total_idleness.len(), map)?;
-    check_len("miopic", scene.miopic.len(), map)?;
+    if let Some(m) = scene.miopic {
+        check_len("miopic", m.len(), map)?;
+    }
     check_len("visited", scene.visited.len(), map)?;
+    if let Some(e) = scene.estimate {
+        check_len("estimate", e.len(), map)?;
+    }
     check_trails("asv_trails", scene.asv_trails, map)?;
     check_trails("drone_trails", scene.drone_trails, map)?;
     Ok(())
@@ -330,12 +340,19 @@ fn render_rgb(scene: &Scene<'_>) -> Result<(u32, u32, Vec<u8>)> {
 fn paint_cells(canvas: &mut Canvas, layout: &Layout, scene: &Scene<'_>) {
     let water = scene.map.water_mask();
     let panels: [&dyn Fn(usize) -> Rgb; 7] = [
-        &|i| if water[i] { NAV_WATER } else { LAND },
+        &|i| match scene.estimate {
+            Some(e) => scalar_colour(e[i], water[i]),
+            None if water[i] => NAV_WATER,
+            None => LAND,
+        },
         &|i| scalar_colour(scene.truth[i], water[i]),
         &|i| if water[i] { FLEET_WATER } else { LAND },
         &|i| scalar_colour(scene.asv_idleness[i], water[i]),
         &|i| scalar_colour(scene.total_idleness[i], water[i]),
-        &|i| scalar_colour(scene.miopic[i], water[i]),
+        &|i| match scene.miopic {
+            Some(m) => scalar_colour(m[i], water[i]),
+            None => LAND,
+        },
         &|i| scalar_colour(f32::from(u8::from(scene.visited[i])), water[i]),
     ];
     let cols: Vec<(i32, i32)> = (0..layout.cols).map(|c| layout.span(c)).collect();
@@ -505,7 +522,12 @@ fn draw_overlays<DB: DrawingBackend>(
         &text_style(20, centre_top),
         (layout.width as i32 / 2, 12),
     )?;
-    for (k, title) in PANEL_TITLES.iter().enumerate() {
+    for (k, &title) in PANEL_TITLES.iter().enumerate() {
+        let title = match k {
+            0 if scene.estimate.is_some() => "importance estimate",
+            5 if scene.miopic.is_none() => "miopic map (not observed)",
+            _ => title,
+        };
         let (x, y) = layout.slot_origin(k);
         let at = (x + layout.slot_w as i32 / 2, y - PANEL_TITLE_H as i32 + 5);
         root.draw_text(title, &text_style(16, centre_top), at)?;
@@ -660,9 +682,10 @@ mod tests {
             drone_trails: &f.drone_trails,
             asv_idleness: &f.asv,
             total_idleness: &f.total,
-            miopic: &f.miopic,
+            miopic: Some(&f.miopic),
             visited: &f.visited,
             camera_side: 5,
+            estimate: None,
         }
     }
 
@@ -702,6 +725,33 @@ mod tests {
             bytes.ends_with(&[0xae, 0x42, 0x60, 0x82]),
             "IEND chunk closes the file"
         );
+    }
+
+    #[test]
+    fn an_estimate_takes_the_first_panel_and_an_unobserved_miopic_map_is_grey() {
+        let (map, f) = (lake(), fields());
+        let estimate: Vec<f32> = (0..ROWS * COLS).map(|i| (i % COLS) as f32 / 20.0).collect();
+        let s = Scene {
+            estimate: Some(&estimate),
+            miopic: None,
+            ..scene(&map, &f)
+        };
+        let (w, _, rgb) = render_rgb(&s).expect("render");
+        let layout = Layout::new(ROWS, COLS);
+        let c = Cell::new(5, 13);
+        assert_eq!(
+            pixel(&rgb, w, layout.centre(0, c)),
+            viridis(estimate[5 * COLS + 13])
+        );
+        assert_eq!(pixel(&rgb, w, layout.centre(0, Cell::new(0, 0))), LAND);
+        assert_eq!(pixel(&rgb, w, layout.centre(5, c)), LAND);
+        let short = vec![0.0; 3];
+        let err = render_rgb(&Scene {
+            estimate: Some(&short),
+            ..scene(&map, &f)
+        })
+        .expect_err("short estimate");
+        assert!(err.to_string().contains("estimate"), "{err}");
     }
 
     #[test]
@@ -827,9 +877,10 @@ mod tests {
             drone_trails: &drone_trails,
             asv_idleness: &values,
             total_idleness: &values,
-            miopic: &values,
+            miopic: Some(&values),
             visited: &visited,
             camera_side: 9,
+            estimate: None,
         };
         let (w, h, _) = render_rgb(&s).expect("render");
         assert!(w <= 4000 && h <= 4000, "{w}×{h}");

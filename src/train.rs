@@ -13,6 +13,7 @@ use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 use anyhow::{bail, ensure, Context, Result};
+use hetpatrol_estimator::vae::model::MIN_SIDE;
 use hetpatrol_estimator::vae::tch::{self, nn, nn::OptimizerConfig, Device, Tensor};
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, Vgg16Features,
@@ -86,8 +87,25 @@ pub struct TrainArgs {
     pub val_episodes: usize,
     /// Resume from a checkpoint (`last.safetensors` or `best.safetensors`; `state.json` is
     /// read from its folder).
-    #[arg(long, value_name = "CKPT")]
+    #[arg(long, value_name = "CKPT", conflicts_with = "init")]
     pub resume: Option<PathBuf>,
+    /// Start from another run's weights (fine-tuning, e.g. FishEye from NoNoise) with fresh
+    /// progress; training episodes continue after the ones that run saw.
+    #[arg(long, value_name = "CKPT")]
+    pub init: Option<PathBuf>,
+    /// Learning rate reached at the end of this run: the rate falls linearly to it over the
+    /// last `--lr-decay-fraction` of the run's budget (--minutes, --max-steps or --epochs).
+    #[arg(long)]
+    pub lr_final: Option<f64>,
+    /// Fraction of the run's budget over which the rate falls to --lr-final.
+    #[arg(long, default_value_t = 0.3)]
+    pub lr_decay_fraction: f64,
+    /// Rows of generated random lakes, `MIN-MAX` (validation keeps 32-112).
+    #[arg(long, value_name = "MIN-MAX", default_value = "32-112", value_parser = parse_range)]
+    pub lake_rows: (usize, usize),
+    /// Columns of generated random lakes, `MIN-MAX` (validation keeps 24-80).
+    #[arg(long, value_name = "MIN-MAX", default_value = "24-80", value_parser = parse_range)]
+    pub lake_cols: (usize, usize),
     /// libtorch threads.
     #[arg(long, default_value_t = 1)]
     pub torch_threads: i32,
@@ -97,6 +115,30 @@ pub struct TrainArgs {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// `MIN-MAX` with 16 ≤ MIN ≤ MAX (the backbone's smallest side).
+fn parse_range(s: &str) -> Result<(usize, usize), String> {
+    let (a, b) = s
+        .split_once('-')
+        .ok_or_else(|| format!("`{s}`: expected MIN-MAX, e.g. 32-72"))?;
+    let parse = |x: &str| x.trim().parse::<usize>().map_err(|e| format!("`{s}`: {e}"));
+    let (a, b) = (parse(a)?, parse(b)?);
+    if a < MIN_SIDE as usize || a > b {
+        return Err(format!("`{s}`: need {MIN_SIDE} ≤ MIN ≤ MAX"));
+    }
+    Ok((a, b))
+}
+
+/// Where a fine-tuned run started.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct InitInfo {
+    /// The checkpoint.
+    pub checkpoint: String,
+    /// Optimiser steps and seconds behind that checkpoint (0 when it had no state.json).
+    pub steps: usize,
+    /// Seconds of training behind it.
+    pub seconds: f64,
 }
 
 /// Training progress, saved with every checkpoint for resume.
@@ -118,6 +160,9 @@ pub struct TrainState {
     pub best_epoch: usize,
     /// The model scale.
     pub scale: i64,
+    /// The weights this run started from, when fine-tuned.
+    #[serde(default)]
+    pub init: Option<InitInfo>,
 }
 
 /// Frames with the lake each was taken on.
@@ -258,14 +303,12 @@ fn episode_lake(
 fn generate_batch(
     kind: &LakeKind,
     params: &FleetParams,
+    shape: &LakeShape,
     first_seed: u64,
     episodes: usize,
     per_episode: usize,
 ) -> Result<Vec<(Frame, Arc<GridMap>)>> {
-    let size = random_lake_size(
-        stream_seed(first_seed, "lake-size", 0),
-        &LakeShape::default(),
-    );
+    let size = random_lake_size(stream_seed(first_seed, "lake-size", 0), shape);
     let per = (0..episodes)
         .into_par_iter()
         .map(|k| {
@@ -517,6 +560,47 @@ pub fn plot_lines(
     Ok(())
 }
 
+/// Constant Adam rate, then a linear fall to `lr_final` over the last `fraction` of the run.
+#[derive(Clone, Copy, Debug)]
+struct LrSchedule {
+    lr: f64,
+    lr_final: Option<f64>,
+    fraction: f64,
+}
+
+impl LrSchedule {
+    fn at(&self, progress: f64) -> f64 {
+        match self.lr_final {
+            Some(end) if self.fraction > 0.0 => {
+                let t = ((progress - (1.0 - self.fraction)) / self.fraction).clamp(0.0, 1.0);
+                self.lr + (end - self.lr) * t
+            }
+            _ => self.lr,
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self.lr_final {
+            Some(end) if self.fraction > 0.0 => format!(
+                "Adam lr {}, falling linearly to {end} over the last {:.0}% of the run (betas 0.9/0.999)",
+                self.lr,
+                100.0 * self.fraction
+            ),
+            _ => format!("Adam lr {} (betas 0.9/0.999)", self.lr),
+        }
+    }
+}
+
+/// How far this run is through its budget, in [0, 1]: the furthest of the time, step and
+/// epoch budgets it has.
+fn run_progress(time: Option<f64>, steps: Option<f64>, epochs: Option<f64>) -> f64 {
+    [time, steps, epochs]
+        .into_iter()
+        .flatten()
+        .fold(0.0f64, f64::max)
+        .clamp(0.0, 1.0)
+}
+
 /// Validation: masked MSE with one prior sample (as the reference's model selection) and
 /// the thesis metrics of `imagine(10)` when `full`.
 fn validate(net: &Network, set: &[Batch], full: bool) -> (f64, Option<Scores>) {
@@ -636,6 +720,8 @@ struct TrainingInfo<'a> {
     torch_threads: i32,
     libtorch: &'static str,
     best_epoch: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    initialised_from: Option<InitInfo>,
 }
 
 #[derive(Serialize)]
@@ -690,10 +776,36 @@ pub fn run(a: TrainArgs) -> Result<()> {
             );
             n
         }
-        None => {
-            tch::manual_seed(0);
-            Network::new(&ModelConfig::new(a.scale)?, Device::Cpu)
-        }
+        None => match &a.init {
+            Some(ckpt) => {
+                let n = Network::load(ckpt, Device::Cpu)
+                    .with_context(|| format!("initialising from {}", ckpt.display()))?;
+                // Its progress, when it has one, so that this run's episodes are new ones.
+                let sp = ckpt.with_file_name("state.json");
+                let before: TrainState = match std::fs::read_to_string(&sp) {
+                    Ok(text) => serde_json::from_str(&text)
+                        .with_context(|| format!("parsing {}", sp.display()))?,
+                    Err(_) => TrainState::default(),
+                };
+                state.episodes = before.episodes;
+                state.init = Some(InitInfo {
+                    checkpoint: ckpt.display().to_string(),
+                    steps: before.step,
+                    seconds: before.seconds,
+                });
+                info!(
+                    steps = before.step,
+                    "fine-tuning from {} (scale {})",
+                    ckpt.display(),
+                    n.net.config().scale
+                );
+                n
+            }
+            None => {
+                tch::manual_seed(0);
+                Network::new(&ModelConfig::new(a.scale)?, Device::Cpu)
+            }
+        },
     };
     state.scale = network.net.config().scale;
     let params_count = trainable_parameters(&network.vs);
@@ -733,6 +845,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
     };
     let lakes_label = if fixed_map_given {
         map_source.clone()
+    } else if a.lakes.contains("random") {
+        format!(
+            "{} (random lakes {}-{} rows × {}-{} columns)",
+            a.lakes, a.lake_rows.0, a.lake_rows.1, a.lake_cols.0, a.lake_cols.1
+        )
     } else {
         a.lakes.clone()
     };
@@ -768,18 +885,29 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let rx: Option<Receiver<Result<Frames>>> = if npy.is_none() {
         let (tx, rx) = sync_channel(2);
         let (kinds, params, fpe) = (kinds.clone(), params.clone(), a.frames_per_episode);
+        let shape = LakeShape {
+            rows: a.lake_rows,
+            cols: a.lake_cols,
+            ..LakeShape::default()
+        };
         let mut next = state.episodes;
         let batch = a.batch;
         std::thread::spawn(move || {
             for b in 0u64.. {
                 let kind =
                     &kinds[((next / per_batch_eps as u64 + b) % kinds.len() as u64) as usize];
-                let r = generate_batch(kind, &params, TRAIN_SEED0 + next, per_batch_eps, fpe).map(
-                    |mut f| {
-                        f.truncate(batch);
-                        f
-                    },
-                );
+                let r = generate_batch(
+                    kind,
+                    &params,
+                    &shape,
+                    TRAIN_SEED0 + next,
+                    per_batch_eps,
+                    fpe,
+                )
+                .map(|mut f| {
+                    f.truncate(batch);
+                    f
+                });
                 next += per_batch_eps as u64;
                 if tx.send(r).is_err() {
                     break;
@@ -819,6 +947,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let schedule = LrSchedule {
+        lr: a.lr,
+        lr_final: a.lr_final,
+        fraction: a.lr_decay_fraction.clamp(0.0, 1.0),
+    };
+    let (step0, epoch0) = (state.step, state.epoch);
     let mut order: Vec<usize> = Vec::new();
     let mut done = false;
     let mut rng_state = 0x9e37_79b9_7f4a_7c15u64 ^ state.step as u64;
@@ -849,6 +983,16 @@ pub fn run(a: TrainArgs) -> Result<()> {
                 }
                 (None, None) => bail!("no data source"),
             };
+            let progress = run_progress(
+                deadline.map(|d| started.elapsed().as_secs_f64() / d),
+                a.max_steps
+                    .map(|m| (state.step - step0) as f64 / m.saturating_sub(step0).max(1) as f64),
+                total_epochs.map(|e| {
+                    ((state.epoch - epoch0) as f64 + bi as f64 / epoch_batches.max(1) as f64)
+                        / e.saturating_sub(epoch0).max(1) as f64
+                }),
+            );
+            opt.set_lr(schedule.at(progress));
             let batch = to_batch(&frames);
             let out = network
                 .net
@@ -972,7 +1116,8 @@ pub fn run(a: TrainArgs) -> Result<()> {
             epochs: state.epoch,
             batch: a.batch,
             frames_per_episode: a.frames_per_episode,
-            optimiser: format!("Adam lr {} (betas 0.9/0.999)", a.lr),
+            optimiser: schedule.describe(),
+            initialised_from: state.init.clone(),
             loss_weights: weights,
             perceptual: match &a.vgg16 {
                 Some(p) => format!("VGG-16-bn from {}", p.display()),
@@ -1042,4 +1187,45 @@ fn plot_loss_curve(csv: &Path, png: &Path, name: &str) -> Result<()> {
         ],
         true,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rate_holds_then_falls_linearly_to_its_final_value() {
+        let s = LrSchedule {
+            lr: 1e-3,
+            lr_final: Some(1e-4),
+            fraction: 0.25,
+        };
+        assert_eq!(s.at(0.0), 1e-3);
+        assert_eq!(s.at(0.75), 1e-3);
+        assert!((s.at(0.875) - 5.5e-4).abs() < 1e-12);
+        assert!((s.at(1.0) - 1e-4).abs() < 1e-12);
+        assert!((s.at(2.0) - 1e-4).abs() < 1e-12, "clamped past the budget");
+        let flat = LrSchedule {
+            lr_final: None,
+            ..s
+        };
+        assert_eq!(flat.at(1.0), 1e-3);
+        assert!(flat.describe().starts_with("Adam lr 0.001 ("));
+    }
+
+    #[test]
+    fn progress_is_the_furthest_budget() {
+        assert_eq!(run_progress(None, None, None), 0.0);
+        assert_eq!(run_progress(Some(0.2), Some(0.6), None), 0.6);
+        assert_eq!(run_progress(Some(1.4), None, None), 1.0);
+    }
+
+    #[test]
+    fn lake_side_ranges_parse_and_reject_nonsense() {
+        assert_eq!(parse_range("32-80"), Ok((32, 80)));
+        assert_eq!(parse_range(" 40 - 40 "), Ok((40, 40)));
+        for bad in ["80-32", "8-40", "40", "a-b", "-5"] {
+            assert!(parse_range(bad).is_err(), "{bad}");
+        }
+    }
 }

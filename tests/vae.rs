@@ -130,6 +130,69 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
             .expect("number")
             > 0.0
     );
+
+    // Fine-tuning another fleet's model from these weights: fresh progress, new episodes,
+    // the origin and the rate schedule on the card.
+    let tuned = tmp_dir("train-init");
+    let t = tuned.display().to_string();
+    let mut args: Vec<&str> = common[..common.len() - 1].to_vec();
+    args.extend([&t, "--epochs", "1", "--init", &ckpt]);
+    args.extend([
+        "--lr-final",
+        "1e-4",
+        "--lake-rows",
+        "20-30",
+        "--lake-cols",
+        "20-30",
+    ]);
+    let r = hetpatrol(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let tuned_state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tuned.join("state.json")).expect("state"))
+            .expect("json");
+    assert_eq!(tuned_state["step"], 6);
+    assert_eq!(
+        tuned_state["episodes"].as_u64().expect("episodes"),
+        state["episodes"].as_u64().expect("episodes") + 12,
+        "episodes continue after the ones the initial weights saw"
+    );
+    let card: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tuned.join("card.json")).expect("card"))
+            .expect("json");
+    assert_eq!(card["training"]["initialised_from"]["steps"], 18);
+    let optimiser = card["training"]["optimiser"].as_str().expect("optimiser");
+    assert!(
+        optimiser.contains("falling linearly to 0.0001"),
+        "{optimiser}"
+    );
+    assert!(
+        card["training"]["lakes"]
+            .as_str()
+            .expect("lakes")
+            .contains("20-30 rows"),
+        "{card}"
+    );
+    let r = hetpatrol(&[
+        "train", "--init", &ckpt, "--resume", &ckpt, "--out", &t, "--epochs", "1",
+    ]);
+    assert!(
+        !r.status.success(),
+        "--init and --resume exclude each other"
+    );
+    let r = hetpatrol(&[
+        "train",
+        "--lake-rows",
+        "40-20",
+        "--out",
+        &t,
+        "--epochs",
+        "1",
+    ]);
+    assert!(
+        !r.status.success() && stderr(&r).contains("MIN ≤ MAX"),
+        "{}",
+        stderr(&r)
+    );
 }
 
 #[test]

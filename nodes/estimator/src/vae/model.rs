@@ -162,9 +162,18 @@ impl LatentEncoder {
                 let _ = b.fill_(LOGVAR_INIT);
             });
         }
+        // μ starts at zero too: prior and posterior then agree (KL = 0) and the latent
+        // carries only what training gives it. With a random μ head the two encoders start
+        // far apart, the KL term dominates the first thousand steps, and the backbone learns
+        // against a latent offset that the prior cannot reproduce at inference.
+        let zero = nn::LinearConfig {
+            ws_init: nn::Init::Const(0.0),
+            bs_init: Some(nn::Init::Const(0.0)),
+            bias: true,
+        };
         LatentEncoder {
             convs,
-            mu: nn::linear(p / "mu", 4 * base, base, Default::default()),
+            mu: nn::linear(p / "mu", 4 * base, base, zero),
             logvar,
         }
     }
