@@ -26,7 +26,7 @@ use hetpatrol_msgs::hetpatrol_msgs::{
     AgentReward, FleetMetrics as FleetMetricsMsg, WorldEvent, FLEET_METRICS_TOPIC, REWARD_TOPIC,
     WORLD_EVENT_TOPIC,
 };
-use hetpatrol_msgs::sensor_msgs::Image;
+use hetpatrol_msgs::sensor_msgs::{Image, IMPORTANCE_ESTIMATE_IMAGE_TOPIC};
 use hetpatrol_msgs::std_msgs::{
     Float32MultiArray, Header, ASV_IDLENESS_TOPIC, GROUND_TRUTH_TOPIC, TOTAL_IDLENESS_TOPIC,
 };
@@ -36,9 +36,6 @@ use hetpatrol_shell::ros2_client::{MessageInfo, Publisher, ReadError};
 use hetpatrol_shell::{publish, qos, Error, NodeSetup};
 
 use crate::{Acted, CoordinatorParams, FleetMetrics, Idleness, Rewards};
-
-/// The stamped estimate the coordinator weighs by (published by the estimator).
-pub const IMPORTANCE_ESTIMATE_IMAGE_TOPIC: &str = "/importance_estimate/image";
 
 /// The coordinator's state apart from DDS: applies world states with their estimates.
 #[derive(Debug)]

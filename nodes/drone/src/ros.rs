@@ -17,7 +17,8 @@ use std::time::Duration;
 use futures::stream::{select_all, LocalBoxStream, StreamExt};
 use hetpatrol_grid::{stream_seed, Cell, GridMap, Patch};
 use hetpatrol_msgs::hetpatrol_msgs::{
-    DroneCommand, DroneSnapshot, WorldEvent, COMMAND_TOPIC, SNAPSHOT_TOPIC, WORLD_EVENT_TOPIC,
+    DroneCommand, DroneSnapshot, WorldEvent, CAPTURE_TOPIC, COMMAND_TOPIC, SNAPSHOT_TOPIC,
+    WORLD_EVENT_TOPIC,
 };
 use hetpatrol_msgs::std_msgs::Header;
 use hetpatrol_shell::convert::{self, Reject};
@@ -25,9 +26,6 @@ use hetpatrol_shell::ros2_client::{MessageInfo, ReadError};
 use hetpatrol_shell::{publish, qos, Error, NodeSetup};
 
 use crate::{DroneCamera, DroneParams, RandomDronePlanner};
-
-/// Raw captures from the vehicle (the world in simulation), relative to the namespace.
-pub const CAPTURE_TOPIC: &str = "capture";
 
 /// The filtered snapshot of a raw capture message, for the same stamp and sequence.
 ///

@@ -42,7 +42,7 @@ use hetpatrol_msgs::hetpatrol_msgs::{
     DroneSnapshot, WaterSample, WorldEvent, SNAPSHOT_TOPIC, WATER_SAMPLE_TOPIC, WORLD_EVENT_TOPIC,
 };
 use hetpatrol_msgs::nav_msgs::{OccupancyGrid, IMPORTANCE_ESTIMATE_GRID_TOPIC};
-use hetpatrol_msgs::sensor_msgs::Image;
+use hetpatrol_msgs::sensor_msgs::{Image, IMPORTANCE_ESTIMATE_IMAGE_TOPIC};
 use hetpatrol_msgs::std_msgs::{
     Float32MultiArray, IMPORTANCE_ESTIMATE_STDDEV_TOPIC, IMPORTANCE_ESTIMATE_TOPIC,
 };
@@ -53,10 +53,6 @@ use hetpatrol_shell::{publish, qos, Error, NodeSetup};
 
 use crate::select::{self, FleetInfo};
 use crate::{Estimate, Estimator, EstimatorParams, Miopic, Observations};
-
-/// The exact, stamped twin of the estimate the coordinator reads (`sensor_msgs/Image`,
-/// `32FC1`): the stamp says which world state the estimate includes.
-pub const IMPORTANCE_ESTIMATE_IMAGE_TOPIC: &str = "/importance_estimate/image";
 
 /// A water sample message as a core [`Sample`], checked against the map and the topic's ASV.
 ///

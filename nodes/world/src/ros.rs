@@ -30,7 +30,7 @@ use hetpatrol_msgs::builtin_interfaces::Time;
 use hetpatrol_msgs::geometry_msgs::{Pose, PoseStamped, POSE_TOPIC};
 use hetpatrol_msgs::hetpatrol_msgs::{
     AsvCommand as AsvCommandMsg, DroneCommand as DroneCommandMsg, DroneSnapshot, FleetMetrics,
-    WaterSample, WorldEvent, COMMAND_TOPIC, FLEET_METRICS_TOPIC, SNAPSHOT_TOPIC,
+    WaterSample, WorldEvent, CAPTURE_TOPIC, COMMAND_TOPIC, FLEET_METRICS_TOPIC, SNAPSHOT_TOPIC,
     WATER_SAMPLE_TOPIC, WORLD_EVENT_TOPIC,
 };
 use hetpatrol_msgs::nav_msgs::{OccupancyGrid, MAP_TOPIC};
@@ -43,10 +43,6 @@ use hetpatrol_shell::ros2_client::{MessageInfo, Publisher, ReadError};
 use hetpatrol_shell::{publish, qos, Error, NodeSetup};
 
 use crate::{AsvCommand, Event, World, WorldParams};
-
-/// The raw captures the world's simulated drone cameras publish, relative to the drone's
-/// namespace (`/drone_0/capture`); the drone node filters them into `snapshot`.
-pub const CAPTURE_TOPIC: &str = "capture";
 
 pub use hetpatrol_shell::sim::ACTION_HOLD;
 
