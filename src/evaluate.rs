@@ -357,7 +357,9 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
                 Some(b) if n != "nodrone" => format!("{:+.0}%", 100.0 * (r.w_rmse / b - 1.0)),
                 _ => "—".into(),
             };
-            let th = match thesis(n) {
+            // The thesis tabulates the static test only (SYSTEM.md §9); it shows the other
+            // tests as curves, so their rows have nothing to stand beside.
+            let th = match thesis(n).filter(|_| a.test == TestKind::Static) {
                 Some((_, _, w)) if n != "nodrone" => {
                     format!("{w:.6} ({:+.0}%)", 100.0 * (w / 0.022151 - 1.0))
                 }

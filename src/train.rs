@@ -521,6 +521,8 @@ pub fn plot_lines(
                     .configure_mesh()
                     .x_desc(x_label)
                     .y_desc(y_label)
+                    .x_label_formatter(&|v| tick_label(*v))
+                    .y_label_formatter(&|v| tick_label(*v))
                     .draw()
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
             }
@@ -558,6 +560,21 @@ pub fn plot_lines(
     root.present()
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+/// An axis tick with three significant digits and no trailing zeros: log axes put ticks at
+/// values like 0.010000000000001, which print as a smear over their neighbours.
+fn tick_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i64).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    }
 }
 
 /// Constant Adam rate, then a linear fall to `lr_final` over the last `fraction` of the run.
@@ -1162,7 +1179,7 @@ impl TrainMode for Network {
 }
 
 /// Redraws `loss.png` from `loss.csv`.
-fn plot_loss_curve(csv: &Path, png: &Path, name: &str) -> Result<()> {
+pub fn plot_loss_curve(csv: &Path, png: &Path, name: &str) -> Result<()> {
     let text = std::fs::read_to_string(csv)?;
     let mut train = Vec::new();
     let mut mse = Vec::new();
@@ -1211,6 +1228,16 @@ mod tests {
         };
         assert_eq!(flat.at(1.0), 1e-3);
         assert!(flat.describe().starts_with("Adam lr 0.001 ("));
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(tick_label(0.010000000000001), "0.01");
+        assert_eq!(tick_label(0.002), "0.002");
+        assert_eq!(tick_label(0.00045), "0.00045");
+        assert_eq!(tick_label(1000.0), "1000");
+        assert_eq!(tick_label(2.5), "2.5");
+        assert_eq!(tick_label(0.0), "0");
     }
 
     #[test]
