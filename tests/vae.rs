@@ -60,6 +60,12 @@ fn every_shipped_model_loads_and_estimates_in_unit_range() {
     }
 }
 
+/// A JSON file the command wrote (state, card).
+fn read_json(path: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 #[test]
 fn train_lowers_the_loss_resumes_and_writes_its_card() {
     let out = tmp_dir("train");
@@ -115,14 +121,10 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     args.extend(["--epochs", "3", "--resume", &ckpt]);
     let r = hetpatrol(&args);
     assert!(r.status.success(), "{}", stderr(&r));
-    let state: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("state.json")).expect("state"))
-            .expect("json");
+    let state = read_json(&out.join("state.json"));
     assert_eq!(state["epoch"], 3);
     assert_eq!(state["step"], 18);
-    let card: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("card.json")).expect("card"))
-            .expect("json");
+    let card = read_json(&out.join("card.json"));
     assert_eq!(card["scale"], 32);
     assert!(
         card["validation"]["imagine10"]["w_rmse"]
@@ -147,18 +149,14 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     ]);
     let r = hetpatrol(&args);
     assert!(r.status.success(), "{}", stderr(&r));
-    let tuned_state: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(tuned.join("state.json")).expect("state"))
-            .expect("json");
+    let tuned_state = read_json(&tuned.join("state.json"));
     assert_eq!(tuned_state["step"], 6);
     assert_eq!(
         tuned_state["episodes"].as_u64().expect("episodes"),
         state["episodes"].as_u64().expect("episodes") + 12,
         "episodes continue after the ones the initial weights saw"
     );
-    let card: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(tuned.join("card.json")).expect("card"))
-            .expect("json");
+    let card = read_json(&tuned.join("card.json"));
     assert_eq!(card["training"]["initialised_from"]["steps"], 18);
     let optimiser = card["training"]["optimiser"].as_str().expect("optimiser");
     assert!(
