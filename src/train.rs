@@ -135,10 +135,25 @@ fn parse_range(s: &str) -> Result<(usize, usize), String> {
 pub struct InitInfo {
     /// The checkpoint.
     pub checkpoint: String,
-    /// Optimiser steps and seconds behind that checkpoint (0 when it had no state.json).
+    /// Optimiser steps of the run it came from, as the `state.json` beside it says (the
+    /// run's latest progress, also for a `best.safetensors`; 0 without a state.json).
     pub steps: usize,
-    /// Seconds of training behind it.
+    /// Seconds of training of that run, likewise.
     pub seconds: f64,
+}
+
+/// The progress saved beside checkpoint `ckpt` (`state.json` in its folder): `None` when
+/// there is none, an error when it cannot be read or parsed.
+fn state_beside(ckpt: &Path) -> Result<Option<TrainState>> {
+    let path = ckpt.with_file_name("state.json");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e).with_context(|| format!("reading {}", path.display())),
+    };
+    let state =
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    Ok(Some(state))
 }
 
 /// Training progress, saved with every checkpoint for resume.
@@ -779,12 +794,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
         Some(ckpt) => {
             let n = Network::load(ckpt, Device::Cpu)
                 .with_context(|| format!("resuming from {}", ckpt.display()))?;
-            let sp = ckpt.with_file_name("state.json");
-            state = serde_json::from_str(
-                &std::fs::read_to_string(&sp)
-                    .with_context(|| format!("reading {}", sp.display()))?,
-            )
-            .with_context(|| format!("parsing {}", sp.display()))?;
+            state = state_beside(ckpt)?.with_context(|| {
+                format!(
+                    "reading {}: --resume needs the run's progress",
+                    ckpt.with_file_name("state.json").display()
+                )
+            })?;
             info!(
                 step = state.step,
                 epoch = state.epoch,
@@ -798,12 +813,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
                 let n = Network::load(ckpt, Device::Cpu)
                     .with_context(|| format!("initialising from {}", ckpt.display()))?;
                 // Its progress, when it has one, so that this run's episodes are new ones.
-                let sp = ckpt.with_file_name("state.json");
-                let before: TrainState = match std::fs::read_to_string(&sp) {
-                    Ok(text) => serde_json::from_str(&text)
-                        .with_context(|| format!("parsing {}", sp.display()))?,
-                    Err(_) => TrainState::default(),
-                };
+                let before = state_beside(ckpt)?.unwrap_or_default();
                 state.episodes = before.episodes;
                 state.init = Some(InitInfo {
                     checkpoint: ckpt.display().to_string(),

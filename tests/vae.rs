@@ -177,6 +177,18 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
         !r.status.success(),
         "--init and --resume exclude each other"
     );
+    let lone = tmp_dir("train-lone");
+    let lone_ckpt = lone.join("last.safetensors");
+    std::fs::copy(out.join("last.safetensors"), &lone_ckpt).expect("copy checkpoint");
+    let lone_ckpt = lone_ckpt.display().to_string();
+    let r = hetpatrol(&[
+        "train", "--resume", &lone_ckpt, "--out", &t, "--epochs", "1",
+    ]);
+    assert!(
+        !r.status.success() && stderr(&r).contains("state.json"),
+        "resume without its progress names the missing file: {}",
+        stderr(&r)
+    );
     let r = hetpatrol(&[
         "train",
         "--lake-rows",
