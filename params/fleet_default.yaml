@@ -66,3 +66,6 @@ estimator:
     estimator: auto
     # Where the shipped models are (relative to the current directory).
     models_dir: models
+    # Cells whose last value is an exact measurement (an ASV sample cell, an unfiltered
+    # snapshot cell) keep it in the published estimate; false: the estimator's output alone.
+    keep_measured: true

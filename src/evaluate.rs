@@ -19,7 +19,7 @@ use hetpatrol_estimator::vae::tch::{self, nn::OptimizerConfig, Device, Kind, Ten
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, VaeEstimator,
 };
-use hetpatrol_estimator::{score, Estimator, GaussianProcess, Knn, Miopic};
+use hetpatrol_estimator::{score, Estimator, GaussianProcess, KeepMeasured, Knn, Miopic};
 use hetpatrol_grid::GridMap;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -157,20 +157,37 @@ fn model_fleet(name: &str, base: &FleetParams, noise_flag: Option<&str>) -> Flee
     p
 }
 
-fn make_estimator(name: &str, models_dir: &Path, samples: i64) -> Result<Box<dyn Estimator>> {
-    let file = match name {
+/// The estimator of a model name, wrapped in [`KeepMeasured`] when `keep_measured` (the
+/// `estimator:keep_measured` parameter, as the node runs it).
+fn make_estimator(
+    name: &str,
+    models_dir: &Path,
+    samples: i64,
+    keep_measured: bool,
+) -> Result<Box<dyn Estimator>> {
+    let est: Box<dyn Estimator> = match name {
         "miopic" => return Ok(Box::new(Miopic)),
-        "knn" => return Ok(Box::new(Knn::default())),
-        "gp" => return Ok(Box::new(GaussianProcess::default())),
-        "nodrone" | "nonoise" | "fisheye" | "mean" => {
-            models_dir.join(format!("{name}.safetensors"))
+        "knn" => Box::new(Knn::default()),
+        "gp" => Box::new(GaussianProcess::default()),
+        _ => {
+            let file = match name {
+                "nodrone" | "nonoise" | "fisheye" | "mean" => {
+                    models_dir.join(format!("{name}.safetensors"))
+                }
+                path => PathBuf::from(path),
+            };
+            let mut e = VaeEstimator::load(&file).with_context(|| {
+                format!("loading model `{name}` (try --models knn as a fallback)")
+            })?;
+            e.samples = samples;
+            Box::new(e)
         }
-        path => PathBuf::from(path),
     };
-    let mut e = VaeEstimator::load(&file)
-        .with_context(|| format!("loading model `{name}` (try --models knn as a fallback)"))?;
-    e.samples = samples;
-    Ok(Box::new(e))
+    Ok(if keep_measured {
+        Box::new(KeepMeasured::new(est))
+    } else {
+        est
+    })
 }
 
 /// Scores one model on `episodes` test episodes.
@@ -185,13 +202,14 @@ fn evaluate_model(
     stride: usize,
 ) -> Result<ModelResult> {
     // Fail early, on the caller's thread, with the file name.
-    drop(make_estimator(name, &a.models_dir, a.samples)?);
+    let keep = params.estimator.keep_measured;
+    drop(make_estimator(name, &a.models_dir, a.samples, keep)?);
     let started = Instant::now();
     let per_episode = (0..episodes)
         .into_par_iter()
         .map(|k| -> Result<(ScoreMean, Vec<f64>, f64)> {
             let seed = a.seed + k as u64;
-            let mut est = make_estimator(name, &a.models_dir, a.samples)?;
+            let mut est = make_estimator(name, &a.models_dir, a.samples, keep)?;
             let (mut fleet, _) = Fleet::new(map.clone(), params, seed)?;
             let mut acc = ScoreMean::default();
             let mut curve = vec![f64::NAN; steps];
@@ -346,6 +364,15 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             episodes,
             steps,
             a.seed
+        )?;
+        writeln!(
+            out,
+            "{}",
+            if base.estimator.keep_measured {
+                "Estimates keep the exact measurements (estimator:keep_measured true; false gives the estimators' own output, the thesis's protocol)."
+            } else {
+                "Estimates are the estimators' own output (estimator:keep_measured false, the thesis's protocol)."
+            }
         )?;
         writeln!(
             out,

@@ -9,8 +9,8 @@ use std::sync::Arc;
 use anyhow::{bail, Context, Result};
 use hetpatrol_asv::RandomNonRedundant;
 use hetpatrol_coordinator::{Acted, FleetMetrics, Idleness, Rewards};
-use hetpatrol_drone::{DroneCamera, RandomDronePlanner};
-use hetpatrol_estimator::Observations;
+use hetpatrol_drone::{DroneCamera, NoiseFilter, RandomDronePlanner};
+use hetpatrol_estimator::{Measurement, Observations};
 use hetpatrol_grid::{stream_seed, GridMap, Patch, Sample};
 use hetpatrol_world::{Agent, AsvCommand, Event, World};
 
@@ -24,6 +24,8 @@ pub struct Fleet {
     asv_planners: Vec<RandomNonRedundant>,
     drone_planners: Vec<RandomDronePlanner>,
     camera: DroneCamera,
+    /// Whether the camera's snapshots are exact (no noise filter).
+    snapshot_kind: Measurement,
     idleness: Idleness,
     observations: Observations,
     rewards: Rewards,
@@ -63,6 +65,11 @@ impl Fleet {
                 .collect(),
             drone_planners: (0..n_drone).map(|_| RandomDronePlanner::new(0)).collect(),
             camera: DroneCamera::new(filter),
+            snapshot_kind: if filter == NoiseFilter::NoNoise {
+                Measurement::Exact
+            } else {
+                Measurement::Filtered
+            },
             idleness,
             observations,
             rewards: Rewards::default(),
@@ -154,7 +161,8 @@ impl Fleet {
             self.drone_acted[k] = report.captured;
             if report.captured {
                 self.camera.snapshot(&report.capture, &mut self.snapshot);
-                self.observations.ingest_snapshot(map, &self.snapshot);
+                self.observations
+                    .ingest_snapshot(map, &self.snapshot, self.snapshot_kind);
             }
         }
         self.idleness.update(

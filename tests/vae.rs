@@ -242,23 +242,43 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
         assert_eq!(v[m]["w_rmse_by_step"].as_array().expect("array").len(), 12);
     }
     assert!(png.exists());
-    let r = hetpatrol(&[
-        "evaluate",
-        "--map",
-        &map,
-        "--params",
-        "params/reference_ypacarai.yaml",
-        "--episodes",
-        "1",
-        "--steps",
-        "5",
-        "--models",
-        "nonoise,knn",
-        "--models-dir",
-        &models,
-    ]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    assert!(stdout(&r).contains("| nonoise |"), "{}", stdout(&r));
+    // The same episode with and without the exact measurements kept: by step 30 the drone
+    // has covered part of the lake, and keeping its values can only help the network there.
+    let run = |keep: &str, json: bool| {
+        let keep = format!("estimator:keep_measured:={keep}");
+        let mut args = vec![
+            "evaluate",
+            "--map",
+            &map,
+            "--params",
+            "params/reference_ypacarai.yaml",
+            "-p",
+            &keep,
+            "--episodes",
+            "1",
+            "--steps",
+            "30",
+            "--models",
+            "nonoise",
+            "--models-dir",
+            &models,
+        ];
+        if json {
+            args.push("--json");
+        }
+        let r = hetpatrol(&args);
+        assert!(r.status.success(), "{}", stderr(&r));
+        stdout(&r)
+    };
+    let table = run("false", false);
+    assert!(table.contains("| nonoise |"), "{table}");
+    assert!(table.contains("keep_measured false"), "{table}");
+    let w_rmse = |keep| {
+        let v: serde_json::Value = serde_json::from_str(run(keep, true).trim()).expect("JSON");
+        v["nonoise"]["w_rmse_by_step"][29].as_f64().expect("number")
+    };
+    let (kept, raw) = (w_rmse("true"), w_rmse("false"));
+    assert!(kept < raw, "keeping measurements: {kept} against {raw}");
 }
 
 #[test]

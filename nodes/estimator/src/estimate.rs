@@ -61,6 +61,58 @@ impl Estimator for Miopic {
     }
 }
 
+/// Any estimator, with every cell whose last value is an exact measurement (an ASV's sample
+/// cell, an unfiltered snapshot cell; see [`Observations::exact`]) set to that measurement,
+/// standard deviation 0.
+///
+/// A network trained on MSE over the whole lake reproduces the cells it was given only
+/// approximately; once a lake is covered that residue is most of its error. The measured
+/// value is the best estimate of its cell in a static world, so the published map keeps it.
+/// Filtered values (mean, fish-eye) are left to the estimator, which learned to correct them.
+#[derive(Debug)]
+pub struct KeepMeasured<E> {
+    inner: E,
+    name: String,
+}
+
+impl<E: Estimator> KeepMeasured<E> {
+    /// Wraps `inner`.
+    pub fn new(inner: E) -> KeepMeasured<E> {
+        let name = format!("{}+measured", inner.name());
+        KeepMeasured { inner, name }
+    }
+}
+
+impl<E: Estimator> Estimator for KeepMeasured<E> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn estimate(&mut self, obs: &Observations, map: &GridMap) -> Result<Estimate, EstimateError> {
+        let mut e = self.inner.estimate(obs, map)?;
+        let water = map.water_mask();
+        for (i, (&exact, &v)) in obs.exact().iter().zip(obs.miopic()).enumerate() {
+            if exact && water[i] {
+                e.mean[i] = v;
+                if let Some(std) = e.std.as_mut() {
+                    std[i] = 0.0;
+                }
+            }
+        }
+        Ok(e)
+    }
+}
+
+impl Estimator for Box<dyn Estimator> {
+    fn name(&self) -> &str {
+        self.as_ref().name()
+    }
+
+    fn estimate(&mut self, obs: &Observations, map: &GridMap) -> Result<Estimate, EstimateError> {
+        self.as_mut().estimate(obs, map)
+    }
+}
+
 /// Which estimator to run, as named on the command line or in the node's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorKind {
@@ -86,14 +138,21 @@ impl EstimatorKind {
         }
     }
 
-    /// Builds the estimator. A VAE file that is missing or corrupt is an error naming it.
-    pub fn build(&self) -> Result<Box<dyn Estimator>, EstimateError> {
-        match self {
-            EstimatorKind::Miopic => Ok(Box::new(Miopic)),
-            EstimatorKind::Knn => Ok(Box::new(crate::Knn::default())),
-            EstimatorKind::Gp => Ok(Box::new(crate::GaussianProcess::default())),
-            EstimatorKind::Vae(path) => build_vae(path),
-        }
+    /// Builds the estimator, wrapped in [`KeepMeasured`] when `keep_measured`. A VAE file
+    /// that is missing or corrupt is an error naming it.
+    pub fn build(&self, keep_measured: bool) -> Result<Box<dyn Estimator>, EstimateError> {
+        let est: Box<dyn Estimator> = match self {
+            // The miopic map is the measurements: nothing to keep.
+            EstimatorKind::Miopic => return Ok(Box::new(Miopic)),
+            EstimatorKind::Knn => Box::new(crate::Knn::default()),
+            EstimatorKind::Gp => Box::new(crate::GaussianProcess::default()),
+            EstimatorKind::Vae(path) => build_vae(path)?,
+        };
+        Ok(if keep_measured {
+            Box::new(KeepMeasured::new(est))
+        } else {
+            est
+        })
     }
 }
 
@@ -128,4 +187,73 @@ pub fn shipped_model(has_drones: bool, noise: &str) -> Option<&'static str> {
 /// `models/<shipped_model>` under `models_dir`.
 pub fn shipped_model_path(models_dir: &Path, has_drones: bool, noise: &str) -> Option<PathBuf> {
     shipped_model(has_drones, noise).map(|f| models_dir.join(f))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Measurement, MiopicMode};
+    use hetpatrol_grid::{Cell, Disk, Patch, Sample, Square};
+
+    /// An estimator that says 0.5 everywhere, with standard deviation 0.25.
+    struct Flat;
+
+    impl Estimator for Flat {
+        fn name(&self) -> &str {
+            "flat"
+        }
+
+        fn estimate(&mut self, _: &Observations, map: &GridMap) -> Result<Estimate, EstimateError> {
+            let n = map.rows() * map.cols();
+            Ok(Estimate {
+                mean: vec![0.5; n],
+                std: Some(vec![0.25; n]),
+            })
+        }
+    }
+
+    #[test]
+    fn keep_measured_replaces_exact_cells_only() {
+        let map = GridMap::from_text("1 1 1 1 1\n1 1 1 1 0\n1 1 1 1 1\n").expect("valid");
+        let mut obs = Observations::new(
+            &map,
+            MiopicMode::Miopic,
+            Disk::new(1.0).expect("r"),
+            Square::new(3).expect("s"),
+            false,
+        );
+        obs.ingest_samples(
+            &map,
+            &[Sample {
+                cell: Cell::new(0, 0),
+                value: 0.9,
+            }],
+        );
+        let square = |centre, value| Patch {
+            centre,
+            side: 3,
+            values: vec![value; 9],
+            valid: vec![true; 9],
+        };
+        obs.ingest_snapshot(&map, &square(Cell::new(1, 3), 0.8), Measurement::Exact);
+        obs.ingest_snapshot(&map, &square(Cell::new(1, 1), 0.1), Measurement::Filtered);
+        let mut est = KeepMeasured::new(Flat);
+        assert_eq!(est.name(), "flat+measured");
+        let e = est.estimate(&obs, &map).expect("estimate");
+        let std = e.std.expect("std kept");
+        // Columns 0–2 were last written by the filtered square, 3–4 by the exact one; the
+        // ASV sample at (0, 0) was overwritten by the filtered square.
+        for r in 0..3 {
+            for c in 0..5 {
+                let i = r * 5 + c;
+                if (r, c) == (1, 4) {
+                    assert_eq!((e.mean[i], std[i]), (0.5, 0.25), "land is the estimator's");
+                } else if c >= 3 {
+                    assert_eq!((e.mean[i], std[i]), (0.8, 0.0), "exact ({r},{c})");
+                } else {
+                    assert_eq!((e.mean[i], std[i]), (0.5, 0.25), "filtered ({r},{c})");
+                }
+            }
+        }
+    }
 }

@@ -45,10 +45,11 @@ use serde::{Deserialize, Serialize};
 
 pub use baselines::{sampled_cells, GaussianProcess, Knn};
 pub use estimate::{
-    shipped_model, shipped_model_path, Estimate, EstimateError, Estimator, EstimatorKind, Miopic,
+    shipped_model, shipped_model_path, Estimate, EstimateError, Estimator, EstimatorKind,
+    KeepMeasured, Miopic,
 };
 pub use metrics::{score, Scores};
-pub use miopic::{MiopicMode, Observations};
+pub use miopic::{Measurement, MiopicMode, Observations};
 
 /// `estimator` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,6 +71,10 @@ pub struct EstimatorParams {
     pub estimator: String,
     /// Where the shipped models are, relative to the current directory unless absolute.
     pub models_dir: String,
+    /// Cells whose last value is an exact measurement keep it in the published estimate
+    /// ([`KeepMeasured`]); `false` publishes the estimator's own output everywhere (the
+    /// thesis's protocol for the VAE-UNet).
+    pub keep_measured: bool,
 }
 
 impl Default for EstimatorParams {
@@ -81,6 +86,7 @@ impl Default for EstimatorParams {
             influence_drone_visited_map: false,
             estimator: "auto".to_owned(),
             models_dir: "models".to_owned(),
+            keep_measured: true,
         }
     }
 }

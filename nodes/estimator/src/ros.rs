@@ -52,7 +52,7 @@ use hetpatrol_shell::ros2_client::{MessageInfo, Publisher, ReadError};
 use hetpatrol_shell::{publish, qos, Error, NodeSetup};
 
 use crate::select::{self, FleetInfo};
-use crate::{Estimate, Estimator, EstimatorParams, Miopic, Observations};
+use crate::{Estimate, Estimator, EstimatorParams, Measurement, Miopic, Observations};
 
 /// A water sample message as a core [`Sample`], checked against the map and the topic's ASV.
 ///
@@ -100,8 +100,8 @@ pub fn sample_from_msg(
 struct Gathered {
     /// Per ASV: `(sequence, sample)`.
     samples: Vec<Vec<(u32, Sample)>>,
-    /// Per drone.
-    snapshots: Vec<Option<Patch>>,
+    /// Per drone, with whether it is exact.
+    snapshots: Vec<Option<(Patch, Measurement)>>,
 }
 
 /// The lockstep bookkeeping, apart from DDS: states and their data by stamp.
@@ -184,9 +184,15 @@ impl Lockstep {
     ///
     /// # Errors
     /// [`Reject::Stale`] for a state already ingested.
-    pub fn snapshot(&mut self, k: usize, stamp: Time, p: Patch) -> Result<(), Reject> {
+    pub fn snapshot(
+        &mut self,
+        k: usize,
+        stamp: Time,
+        p: Patch,
+        kind: Measurement,
+    ) -> Result<(), Reject> {
         self.stale(stamp)?;
-        self.gathered(stamp).snapshots[k] = Some(p);
+        self.gathered(stamp).snapshots[k] = Some((p, kind));
         Ok(())
     }
 
@@ -222,8 +228,8 @@ impl Lockstep {
         }
         for k in 0..self.n_drone {
             if ev.drone_captured[k] {
-                if let Some(p) = &g.snapshots[k] {
-                    obs.ingest_snapshot(map, p);
+                if let Some((p, kind)) = &g.snapshots[k] {
+                    obs.ingest_snapshot(map, p, *kind);
                 }
             }
         }
@@ -512,10 +518,11 @@ pub fn run(setup: &NodeSetup) -> Result<Observations, Error> {
                 Input::Snapshot(k, Ok((msg, _))) => {
                     let r =
                         convert::patch_from_msg(&map, &msg, &drone_ids[k], side).and_then(|p| {
+                            let kind = Measurement::of_filter(&msg.noise_filter);
                             if lockstep_mode {
-                                lock.snapshot(k, msg.header.stamp, p)
+                                lock.snapshot(k, msg.header.stamp, p, kind)
                             } else {
-                                obs.ingest_snapshot(&map, &p);
+                                obs.ingest_snapshot(&map, &p, kind);
                                 dirty = true;
                                 Ok(())
                             }
@@ -651,7 +658,7 @@ mod tests {
             values: vec![0.9; 9],
             valid: vec![true; 9],
         };
-        lock.snapshot(0, t, patch).unwrap();
+        lock.snapshot(0, t, patch, Measurement::Exact).unwrap();
         lock.state(ev).unwrap();
         lock.sample(
             1,
@@ -681,6 +688,10 @@ mod tests {
         // The snapshot overwrote the samples, as in the headless bus.
         assert_eq!(obs.miopic()[0], 0.9);
         assert_eq!(obs.miopic()[2], 0.9);
+        assert!(
+            obs.exact()[2],
+            "an unfiltered snapshot stays exact through the lockstep"
+        );
         assert_eq!(
             lock.sample(
                 0,

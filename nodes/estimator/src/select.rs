@@ -149,13 +149,16 @@ pub fn build(
     fleet: &FleetInfo,
 ) -> Result<(Box<dyn Estimator>, Option<String>), SelectError> {
     let choice = choose(params, fleet)?;
-    let est = choice.kind.build().map_err(|e| match &choice.kind {
-        EstimatorKind::Vae(path) => SelectError::Corrupt {
-            path: path.clone(),
-            why: e.to_string(),
-        },
-        _ => SelectError::Unknown(format!("{}: {e}", params.estimator)),
-    })?;
+    let est = choice
+        .kind
+        .build(params.keep_measured)
+        .map_err(|e| match &choice.kind {
+            EstimatorKind::Vae(path) => SelectError::Corrupt {
+                path: path.clone(),
+                why: e.to_string(),
+            },
+            _ => SelectError::Unknown(format!("{}: {e}", params.estimator)),
+        })?;
     Ok((est, choice.fallback))
 }
 
@@ -222,8 +225,15 @@ mod tests {
             }
         }
         let (e, warn) = build(&params("knn", "models"), &f).unwrap();
-        assert_eq!(e.name(), "knn");
+        assert_eq!(e.name(), "knn+measured");
         assert!(warn.is_none());
+        let raw = EstimatorParams {
+            keep_measured: false,
+            ..params("knn", "models")
+        };
+        assert_eq!(build(&raw, &f).unwrap().0.name(), "knn");
+        let (e, _) = build(&params("miopic", "models"), &f).unwrap();
+        assert_eq!(e.name(), "miopic", "the miopic map is never wrapped");
     }
 
     #[test]

@@ -150,7 +150,9 @@ pub struct VaeEstimator {
     /// Prior samples per estimate (the thesis uses 10).
     pub samples: i64,
     name: String,
-    mask: Option<(usize, usize, Tensor)>,
+    /// The last map's water mask and its tensor: rebuilt when the lake changes, not only
+    /// its shape (two lakes of one size differ).
+    mask: Option<(Vec<bool>, Tensor)>,
 }
 
 impl VaeEstimator {
@@ -186,13 +188,13 @@ impl VaeEstimator {
         if (h as i64) < model::MIN_SIDE || (w as i64) < model::MIN_SIDE {
             return Err(VaeError::GridTooSmall { rows: h, cols: w });
         }
-        let fresh = !matches!(&self.mask, Some((mh, mw, _)) if (*mh, *mw) == (h, w));
-        if fresh {
-            self.mask = Some((h, w, mask_tensor(map)));
-        }
         let mask = match &self.mask {
-            Some((_, _, m)) => m.shallow_clone(),
-            None => mask_tensor(map),
+            Some((water, m)) if water.as_slice() == map.water_mask() => m.shallow_clone(),
+            _ => {
+                let m = mask_tensor(map);
+                self.mask = Some((map.water_mask().to_vec(), m.shallow_clone()));
+                m
+            }
         };
         let x = input_tensor(obs).to_device(self.network.vs.device());
         Ok(self

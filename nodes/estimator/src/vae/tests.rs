@@ -218,3 +218,38 @@ fn vgg_loader_reads_torchvision_names() {
     let _ = std::fs::remove_file(&path);
     let _ = std::fs::remove_file(&wrong);
 }
+
+#[test]
+fn a_new_lake_of_the_same_size_gets_its_own_land() {
+    let _rng = setup();
+    let n = Network::new(&ModelConfig::new(16).expect("valid"), Device::Cpu);
+    let mut est = VaeEstimator::from_network(n, "tiny");
+    est.samples = 2;
+    let row = |land_col: usize| {
+        (0..20)
+            .map(|c| if c == land_col { "0" } else { "1" })
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    let lake = |land_col| {
+        let text = vec![row(land_col); 20].join("\n");
+        GridMap::from_text(&text).expect("valid")
+    };
+    for land_col in [0, 7] {
+        let map = lake(land_col);
+        let obs = crate::EstimatorParams::default()
+            .observations(&map)
+            .expect("valid");
+        let e = est.estimate(&obs, &map).expect("estimate");
+        for r in 0..20 {
+            for c in 0..20 {
+                let v = e.mean[r * 20 + c];
+                if c == land_col {
+                    assert_eq!(v, 0.0, "land ({r},{c}) of lake {land_col}");
+                } else {
+                    assert!(v > 0.0, "water ({r},{c}) of lake {land_col}: {v}");
+                }
+            }
+        }
+    }
+}
