@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, ensure, Context, Result};
-use hetpatrol_estimator::vae::tch::{self, nn::OptimizerConfig, Device, Kind, Tensor};
+use hetpatrol_estimator::vae::tch::{self, Device, Kind, Tensor};
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, VaeEstimator,
 };
@@ -502,7 +502,7 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
             times.sort_by(f64::total_cmp);
             // Training throughput: a few steps of batch 16 on random frames.
             let mut train_net = Network::new(&cfg, Device::Cpu);
-            let mut opt = tch::nn::Adam::default().build(&train_net.vs, 1e-3)?;
+            let mut opt = crate::adam::Adam::new(&train_net.vs, 1e-3);
             let xb = Tensor::rand([16, 2, h, w], (Kind::Float, Device::Cpu));
             let yb = Tensor::rand([16, 1, h, w], (Kind::Float, Device::Cpu));
             let steps = if scale <= 2 { 3 } else { 8 };

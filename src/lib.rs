@@ -18,6 +18,8 @@
 //! ```
 #![warn(missing_docs)]
 
+#[cfg(feature = "vae")]
+pub mod adam;
 pub mod bench;
 pub mod cli;
 pub mod config;

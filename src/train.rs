@@ -3,7 +3,8 @@
 //! lakes, so one model serves any lake — or on NPY datasets written by `hetpatrol dataset`.
 //!
 //! Validation uses held-out seeds 20000.. (never trained on); the best model by validation
-//! loss is `best.safetensors`, the last one `last.safetensors`, with `state.json` for resume,
+//! loss is `best.safetensors`, the last one `last.safetensors`, each with the optimiser's
+//! moments beside it (`*.adam.safetensors`, [`crate::adam`]) and `state.json` for resume,
 //! `loss.csv`/`loss.png` for the curve and `card.json` describing the run.
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom, Write};
@@ -14,7 +15,7 @@ use std::time::Instant;
 
 use anyhow::{bail, ensure, Context, Result};
 use hetpatrol_estimator::vae::model::MIN_SIDE;
-use hetpatrol_estimator::vae::tch::{self, nn, nn::OptimizerConfig, Device, Tensor};
+use hetpatrol_estimator::vae::tch::{self, Device, Tensor};
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, Vgg16Features,
 };
@@ -26,6 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tracing::{info, warn};
 
+use crate::adam::Adam;
 use crate::cli::FleetArgs;
 use crate::config::FleetParams;
 use crate::fleet::Fleet;
@@ -803,7 +805,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
             info!(
                 step = state.step,
                 epoch = state.epoch,
-                "resumed from {} (Adam moments restart: tch 0.24 cannot save optimiser state)",
+                "resumed from {}",
                 ckpt.display()
             );
             n
@@ -836,9 +838,25 @@ pub fn run(a: TrainArgs) -> Result<()> {
     };
     state.scale = network.net.config().scale;
     let params_count = trainable_parameters(&network.vs);
-    let mut opt = nn::Adam::default()
-        .build(&network.vs, a.lr)
-        .context("building Adam")?;
+    let mut opt = Adam::new(&network.vs, a.lr);
+    if let Some(ckpt) = &a.resume {
+        // Only a checkpoint from before moments were saved has none; a file that is there
+        // but unreadable is an error, not a silent restart.
+        let moments = Adam::path_beside(ckpt);
+        if moments.exists() {
+            opt.load(&moments)?;
+            info!(
+                steps = opt.steps(),
+                "Adam moments from {}",
+                moments.display()
+            );
+        } else {
+            warn!(
+                "no {} beside the checkpoint: Adam's moments restart from zero",
+                moments.display()
+            );
+        }
+    }
 
     let weights = LossWeights {
         perceptual: if a.vgg16.is_some() {
@@ -1080,9 +1098,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
         if improved {
             state.best_val = Some(val);
             state.best_epoch = state.epoch;
-            network.save(&a.out.join("best.safetensors"))?;
+            let best = a.out.join("best.safetensors");
+            network.save(&best)?;
+            opt.save(&Adam::path_beside(&best))?;
         }
-        network.save(&a.out.join("last.safetensors"))?;
+        let last = a.out.join("last.safetensors");
+        network.save(&last)?;
+        opt.save(&Adam::path_beside(&last))?;
         std::fs::write(
             a.out.join("state.json"),
             serde_json::to_string_pretty(&state)?,
@@ -1164,7 +1186,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
             imagine10: scores,
         },
         notes: vec![
-            "resume restores weights and progress; Adam moments restart (tch 0.24 exposes no optimiser state)".into(),
+            "resume restores weights, progress and Adam's moments (X.adam.safetensors beside X.safetensors)".into(),
         ],
     };
     let card_path = a.out.join("card.json");

@@ -109,7 +109,9 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     assert!(rows[1][3] < rows[0][3], "train loss fell: {csv}");
     for f in [
         "best.safetensors",
+        "best.adam.safetensors",
         "last.safetensors",
+        "last.adam.safetensors",
         "state.json",
         "card.json",
         "loss.png",
@@ -121,6 +123,11 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     args.extend(["--epochs", "3", "--resume", &ckpt]);
     let r = hetpatrol(&args);
     assert!(r.status.success(), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("Adam moments from"),
+        "resume continues the optimiser: {}",
+        stderr(&r)
+    );
     let state = read_json(&out.join("state.json"));
     assert_eq!(state["epoch"], 3);
     assert_eq!(state["step"], 18);
@@ -187,6 +194,16 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     assert!(
         !r.status.success() && stderr(&r).contains("state.json"),
         "resume without its progress names the missing file: {}",
+        stderr(&r)
+    );
+    std::fs::copy(out.join("state.json"), lone.join("state.json")).expect("copy state");
+    std::fs::write(lone.join("last.adam.safetensors"), b"garbage").expect("write");
+    let r = hetpatrol(&[
+        "train", "--resume", &lone_ckpt, "--out", &t, "--epochs", "1",
+    ]);
+    assert!(
+        !r.status.success() && stderr(&r).contains("last.adam.safetensors"),
+        "unreadable moments are an error naming the file, not a silent restart: {}",
         stderr(&r)
     );
     let r = hetpatrol(&[
