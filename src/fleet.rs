@@ -24,7 +24,7 @@ pub struct Fleet {
     asv_planners: Vec<RandomNonRedundant>,
     drone_planners: Vec<RandomDronePlanner>,
     camera: DroneCamera,
-    /// Whether the camera's snapshots are exact (no noise filter).
+    /// Which cells of the camera's snapshots are exact.
     snapshot_kind: Measurement,
     idleness: Idleness,
     observations: Observations,
@@ -65,10 +65,10 @@ impl Fleet {
                 .collect(),
             drone_planners: (0..n_drone).map(|_| RandomDronePlanner::new(0)).collect(),
             camera: DroneCamera::new(filter),
-            snapshot_kind: if filter == NoiseFilter::NoNoise {
-                Measurement::Exact
-            } else {
-                Measurement::Filtered
+            snapshot_kind: match filter {
+                NoiseFilter::NoNoise => Measurement::Exact,
+                NoiseFilter::FishEye { inner } => Measurement::SharpCentre { inner },
+                NoiseFilter::Mean => Measurement::Filtered,
             },
             idleness,
             observations,

@@ -61,6 +61,38 @@ fn wait_for<T: 'static + serde::de::DeserializeOwned>(
     }
 }
 
+/// Runs `f` with a shutdown that a watchdog requests after `limit`; says whether it had to.
+/// A lockstep that stalls then fails its test, with the nodes' warnings (the world says what
+/// it waits for after 10 s) in the test's output, instead of hanging the suite.
+fn with_watchdog<T>(limit: Duration, f: impl FnOnce(&Shutdown) -> T) -> (T, bool) {
+    use std::sync::atomic::AtomicBool;
+    let _ = tracing_subscriber::fmt()
+        .with_test_writer()
+        .with_env_filter("warn")
+        .try_init();
+    let shutdown = Shutdown::new();
+    let finished = Arc::new(AtomicBool::new(false));
+    let fired = Arc::new(AtomicBool::new(false));
+    let watchdog = {
+        let (shutdown, finished, fired) = (shutdown.clone(), finished.clone(), fired.clone());
+        std::thread::spawn(move || {
+            let t0 = Instant::now();
+            while !finished.load(Ordering::SeqCst) {
+                if t0.elapsed() > limit {
+                    fired.store(true, Ordering::SeqCst);
+                    shutdown.request();
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        })
+    };
+    let out = f(&shutdown);
+    finished.store(true, Ordering::SeqCst);
+    let _ = watchdog.join();
+    (out, fired.load(Ordering::SeqCst))
+}
+
 fn headless(params: &FleetParams, seed: u64, steps: usize) -> (Fleet, Vec<hetpatrol_world::Event>) {
     let map = Arc::new(hetpatrol_grid::default_lake().clone());
     let (mut fleet, _) = Fleet::new(map, params, seed).expect("fleet");
@@ -77,7 +109,15 @@ fn check_identical(overrides: &[&str], seed: u64, steps: u64) {
         max_events: Some(steps),
         ..WorldConfig::default()
     };
-    let live = run_in_process(&plan, domain(), &cfg, &Shutdown::new()).expect("live run");
+    let (live, stalled) = with_watchdog(Duration::from_secs(180), |shutdown| {
+        run_in_process(&plan, domain(), &cfg, shutdown)
+    });
+    let live = live.expect("live run");
+    assert!(
+        !stalled,
+        "the lockstep stalled after {} of {steps} events (warnings above say who waited)",
+        live.world.events.len()
+    );
     let mut params = plan.params.clone();
     params.world.seed = seed;
     let (fleet, events) = headless(&params, seed, steps as usize);

@@ -41,7 +41,7 @@ pub use error::Error;
 pub use footprint::{Disk, Square};
 pub use geo::{Enu, Georeference, LatLon};
 pub use map::GridMap;
-pub use patch::{Patch, Sample};
+pub use patch::{fisheye_sharp_centre, Patch, Sample};
 pub use seed::stream_seed;
 pub use visited::VisitedMask;
 

@@ -1,5 +1,23 @@
 //! Square blocks of values centred on a cell: raw drone captures and filtered snapshots.
+use std::ops::Range;
+
 use crate::{Cell, GridMap, Square};
+
+/// The rows (and, alike, the columns) of a `side`-wide square that a fish-eye camera of sharp
+/// side `inner` leaves untouched: the centre `inner × inner` block, with an even `inner`
+/// bumped to odd so it stays centred. `None` when no ring would be left to blur (`inner`
+/// after the bump `≥ side − 1`): such a camera blurs the whole square.
+///
+/// The drone's filter and the estimator both read the geometry here, so the cells the one
+/// keeps exact are the cells the other trusts.
+pub fn fisheye_sharp_centre(side: usize, inner: usize) -> Option<Range<usize>> {
+    let inner = if inner % 2 == 0 { inner + 1 } else { inner };
+    if inner + 1 >= side {
+        return None;
+    }
+    let b = (side - inner) / 2;
+    Some(b..b + inner)
+}
 
 /// A `side × side` block of values around `centre`, row-major. Cells off the grid or on land
 /// hold 0 and are flagged invalid, so a filter can average them as zeros (as the camera sees
@@ -63,6 +81,24 @@ impl Patch {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fisheye_centre_is_centred_and_odd() {
+        assert_eq!(fisheye_sharp_centre(9, 5), Some(2..7));
+        assert_eq!(
+            fisheye_sharp_centre(9, 4),
+            Some(2..7),
+            "even sides are bumped"
+        );
+        assert_eq!(fisheye_sharp_centre(9, 1), Some(4..5));
+        assert_eq!(fisheye_sharp_centre(9, 7), Some(1..8), "a one-cell ring");
+        assert_eq!(
+            fisheye_sharp_centre(9, 8),
+            None,
+            "bumped to 9: no ring left"
+        );
+        assert_eq!(fisheye_sharp_centre(9, 9), None);
+    }
 
     #[test]
     fn reads_zero_and_invalid_off_the_grid() {

@@ -8,7 +8,7 @@
 //!   is bumped to odd; `inner ≥ side − 1` leaves no ring worth the name and degrades to mean.
 use std::str::FromStr;
 
-use hetpatrol_grid::Patch;
+use hetpatrol_grid::{fisheye_sharp_centre, Patch};
 use serde::{Deserialize, Serialize};
 
 /// A camera noise filter.
@@ -66,13 +66,11 @@ impl NoiseFilter {
             NoiseFilter::NoNoise => {}
             NoiseFilter::Mean => mean_block(&mut out.values, side, 0..side, 0..side),
             NoiseFilter::FishEye { inner } => {
-                let inner = if inner % 2 == 0 { inner + 1 } else { inner };
-                if inner + 1 >= side {
+                let Some(sharp) = fisheye_sharp_centre(side, inner) else {
                     mean_block(&mut out.values, side, 0..side, 0..side);
                     return;
-                }
-                let b = (side - inner) / 2;
-                let bands = [0..b, b..b + inner, b + inner..side];
+                };
+                let bands = [0..sharp.start, sharp.clone(), sharp.end..side];
                 for (bi, rows) in bands.iter().enumerate() {
                     for (bj, cols) in bands.iter().enumerate() {
                         if bi == 1 && bj == 1 {

@@ -62,13 +62,14 @@ impl Estimator for Miopic {
 }
 
 /// Any estimator, with every cell whose last value is an exact measurement (an ASV's sample
-/// cell, an unfiltered snapshot cell; see [`Observations::exact`]) set to that measurement,
-/// standard deviation 0.
+/// cell, an unfiltered snapshot cell, a fish-eye's sharp centre; see [`Observations::exact`])
+/// set to that measurement, standard deviation 0.
 ///
 /// A network trained on MSE over the whole lake reproduces the cells it was given only
 /// approximately; once a lake is covered that residue is most of its error. The measured
 /// value is the best estimate of its cell in a static world, so the published map keeps it.
-/// Filtered values (mean, fish-eye) are left to the estimator, which learned to correct them.
+/// Filtered values (mean, a fish-eye's ring) are left to the estimator, which learned to
+/// correct them.
 #[derive(Debug)]
 pub struct KeepMeasured<E> {
     inner: E,

@@ -1,6 +1,6 @@
 //! The miopic map and visited mask: what the fleet has measured, the estimator's two inputs,
 //! and which cells hold an exact measurement (what a model's estimate must keep).
-use hetpatrol_grid::{Disk, GridMap, Patch, Sample, Square, VisitedMask};
+use hetpatrol_grid::{fisheye_sharp_centre, Disk, GridMap, Patch, Sample, Square, VisitedMask};
 use serde::{Deserialize, Serialize};
 
 /// How an ASV sample is written into the miopic map.
@@ -19,17 +19,35 @@ pub enum MiopicMode {
 pub enum Measurement {
     /// Unfiltered (`nonoise`): each value is the cell's truth when it was taken.
     Exact,
-    /// Through a noise filter (`mean`, `fisheye`): an estimator may correct it.
+    /// A fish-eye camera of sharp side `inner`: the centre block
+    /// ([`fisheye_sharp_centre`]) is exact, the ring around it blurred.
+    SharpCentre {
+        /// The `fisheye_side` parameter of the camera.
+        inner: usize,
+    },
+    /// Through a noise filter that touches every cell (`mean`): an estimator may correct it.
     Filtered,
 }
 
 impl Measurement {
-    /// The measurement kind of a drone camera's `noise_filter`.
-    pub fn of_filter(noise_filter: &str) -> Measurement {
-        if noise_filter == "nonoise" {
-            Measurement::Exact
-        } else {
-            Measurement::Filtered
+    /// The measurement kind of a drone camera's `noise_filter` and `fisheye_side`.
+    pub fn of_filter(noise_filter: &str, fisheye_side: usize) -> Measurement {
+        match noise_filter {
+            "nonoise" => Measurement::Exact,
+            "fisheye" => Measurement::SharpCentre {
+                inner: fisheye_side,
+            },
+            _ => Measurement::Filtered,
+        }
+    }
+
+    /// Whether position `k` of a row-major `side`-wide snapshot holds an exact value.
+    fn is_exact(self, side: usize, k: usize) -> bool {
+        match self {
+            Measurement::Exact => true,
+            Measurement::Filtered => false,
+            Measurement::SharpCentre { inner } => fisheye_sharp_centre(side, inner)
+                .is_some_and(|c| c.contains(&(k / side)) && c.contains(&(k % side))),
         }
     }
 }
@@ -41,7 +59,8 @@ pub struct Observations {
     map_shape: (usize, usize),
     miopic: Vec<f32>,
     /// Whether the cell's last written value is an exact measurement: an ASV's own sample
-    /// cell or an unfiltered snapshot cell. Disk paint and filtered snapshots are not.
+    /// cell, an unfiltered snapshot cell or a fish-eye's sharp centre. Disk paint and
+    /// filtered values are not.
     exact: Vec<bool>,
     visited: VisitedMask,
     mode: MiopicMode,
@@ -101,7 +120,7 @@ impl Observations {
         for k in 0..snapshot.values.len() {
             if let Some(i) = map.index(snapshot.cell(k)) {
                 self.miopic[i] = snapshot.values[k];
-                self.exact[i] = kind == Measurement::Exact;
+                self.exact[i] = kind.is_exact(snapshot.side, k);
             }
         }
         self.visited.mark_snapshot(map, snapshot.centre);
@@ -152,10 +171,16 @@ mod tests {
     }
 
     #[test]
-    fn only_unfiltered_snapshots_are_exact() {
-        assert_eq!(Measurement::of_filter("nonoise"), Measurement::Exact);
-        assert_eq!(Measurement::of_filter("mean"), Measurement::Filtered);
-        assert_eq!(Measurement::of_filter("fisheye"), Measurement::Filtered);
+    fn exact_cells_follow_the_filter() {
+        assert_eq!(Measurement::of_filter("nonoise", 5), Measurement::Exact);
+        assert_eq!(Measurement::of_filter("mean", 5), Measurement::Filtered);
+        let fisheye = Measurement::of_filter("fisheye", 3);
+        assert_eq!(fisheye, Measurement::SharpCentre { inner: 3 });
+        // A 9-wide snapshot, sharp centre 3×3: rows and columns 3..6.
+        let exact: Vec<usize> = (0..81).filter(|&k| fisheye.is_exact(9, k)).collect();
+        assert_eq!(exact, [30, 31, 32, 39, 40, 41, 48, 49, 50]);
+        let all_blurred = Measurement::of_filter("fisheye", 8);
+        assert!((0..81).all(|k| !all_blurred.is_exact(9, k)));
     }
 
     #[test]

@@ -15,7 +15,9 @@
 //! without the `vae` feature, stops the node with an error naming the file and the fix
 //! (`estimator: knn` is the fallback without libtorch). `auto` needs to know the fleet: it
 //! reads whether there are drones from the `world_sim` section's `drone_starts` and their
-//! noise filter from the `drone_camera` section's `noise`, in the same params file. The mean
+//! noise filter from the `drone_camera` section's `noise`, in the same params file. Which
+//! snapshot cells are exact measurements (kept with `keep_measured`) follows each snapshot's
+//! `noise_filter`, and for a fish-eye that section's `fisheye_side`. The mean
 //! goes on `/importance_estimate` (+ `/grid`, `/image`), the standard deviation, when the
 //! estimator gives one, on `/importance_estimate/stddev`. An estimate that fails at run time
 //! (or is not finite) is logged and counted, and the last good one is published again: the
@@ -242,17 +244,21 @@ impl Lockstep {
     }
 }
 
-/// The one `drone_camera` parameter the estimator needs (for `estimator: auto`/`vae`).
+/// The `drone_camera` parameters the estimator needs: the noise filter (for `estimator:
+/// auto`/`vae`) and the fish-eye's sharp side (which snapshot cells are exact).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 struct DroneSection {
     noise: String,
+    /// Which snapshot cells a fish-eye leaves exact.
+    fisheye_side: usize,
 }
 
 impl Default for DroneSection {
     fn default() -> Self {
         DroneSection {
             noise: "nonoise".to_owned(),
+            fisheye_side: 5,
         }
     }
 }
@@ -403,6 +409,7 @@ pub fn run(setup: &NodeSetup) -> Result<Observations, Error> {
         .observations(&map)
         .map_err(|e| Error::Setup(e.to_string()))?;
     let drone: DroneSection = setup.params.node("drone_camera", "")?;
+    let fisheye_side = drone.fisheye_side;
     let fleet = FleetInfo {
         has_drones: !world.drone_starts.is_empty(),
         noise: drone.noise,
@@ -518,7 +525,7 @@ pub fn run(setup: &NodeSetup) -> Result<Observations, Error> {
                 Input::Snapshot(k, Ok((msg, _))) => {
                     let r =
                         convert::patch_from_msg(&map, &msg, &drone_ids[k], side).and_then(|p| {
-                            let kind = Measurement::of_filter(&msg.noise_filter);
+                            let kind = Measurement::of_filter(&msg.noise_filter, fisheye_side);
                             if lockstep_mode {
                                 lock.snapshot(k, msg.header.stamp, p, kind)
                             } else {
