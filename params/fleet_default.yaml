@@ -67,5 +67,6 @@ estimator:
     # Where the shipped models are (relative to the current directory).
     models_dir: models
     # Cells whose last value is an exact measurement (an ASV sample cell, an unfiltered
-    # snapshot cell) keep it in the published estimate; false: the estimator's output alone.
+    # snapshot cell, a fish-eye's sharp centre) keep it in the published estimate; false:
+    # the estimator's output alone (better when the truth changes: kept values go stale).
     keep_measured: true

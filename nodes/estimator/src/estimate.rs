@@ -68,6 +68,7 @@ impl Estimator for Miopic {
 /// A network trained on MSE over the whole lake reproduces the cells it was given only
 /// approximately; once a lake is covered that residue is most of its error. The measured
 /// value is the best estimate of its cell in a static world, so the published map keeps it.
+/// In a world that changes it goes stale, and the estimator's own output can be better.
 /// Filtered values (mean, a fish-eye's ring) are left to the estimator, which learned to
 /// correct them.
 #[derive(Debug)]

@@ -73,7 +73,7 @@ pub struct EstimatorParams {
     pub models_dir: String,
     /// Cells whose last value is an exact measurement keep it in the published estimate
     /// ([`KeepMeasured`]); `false` publishes the estimator's own output everywhere (the
-    /// thesis's protocol for the VAE-UNet).
+    /// thesis's protocol for the VAE-UNet, and the better choice when the truth changes).
     pub keep_measured: bool,
 }
 
