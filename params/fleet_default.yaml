@@ -70,3 +70,7 @@ estimator:
     # snapshot cell, a fish-eye's sharp centre) keep it in the published estimate; false:
     # the estimator's output alone (better when the truth changes: kept values go stale).
     keep_measured: true
+    # The VAE-UNet's estimate is the mean over symmetries of the grid, each one network pass:
+    # none (one pass, the thesis's protocol) | flips (the 4 mirror images) | dihedral (the 8:
+    # mirror images of the grid and of its transpose). Other estimators ignore it.
+    symmetries: dihedral

@@ -19,7 +19,9 @@ use hetpatrol_estimator::vae::tch::{self, Device, Kind, Tensor};
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, VaeEstimator,
 };
-use hetpatrol_estimator::{score, Estimator, GaussianProcess, KeepMeasured, Knn, Miopic};
+use hetpatrol_estimator::{
+    score, Estimator, EstimatorParams, GaussianProcess, KeepMeasured, Knn, Miopic, Symmetries,
+};
 use hetpatrol_grid::GridMap;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -157,13 +159,14 @@ fn model_fleet(name: &str, base: &FleetParams, noise_flag: Option<&str>) -> Flee
     p
 }
 
-/// The estimator of a model name, wrapped in [`KeepMeasured`] when `keep_measured` (the
-/// `estimator:keep_measured` parameter, as the node runs it).
+/// The estimator of a model name, as the node runs it with `params`: wrapped in
+/// [`KeepMeasured`] when `estimator:keep_measured`, a VAE-UNet averaged over
+/// `estimator:symmetries`.
 fn make_estimator(
     name: &str,
     models_dir: &Path,
     samples: i64,
-    keep_measured: bool,
+    params: &EstimatorParams,
 ) -> Result<Box<dyn Estimator>> {
     let est: Box<dyn Estimator> = match name {
         "miopic" => return Ok(Box::new(Miopic)),
@@ -180,10 +183,11 @@ fn make_estimator(
                 format!("loading model `{name}` (try --models knn as a fallback)")
             })?;
             e.samples = samples;
+            e.symmetries = params.symmetries;
             Box::new(e)
         }
     };
-    Ok(if keep_measured {
+    Ok(if params.keep_measured {
         Box::new(KeepMeasured::new(est))
     } else {
         est
@@ -202,7 +206,7 @@ fn evaluate_model(
     stride: usize,
 ) -> Result<ModelResult> {
     // Fail early, on the caller's thread, with the file name.
-    let keep = params.estimator.keep_measured;
+    let keep = &params.estimator;
     drop(make_estimator(name, &a.models_dir, a.samples, keep)?);
     let started = Instant::now();
     let per_episode = (0..episodes)
@@ -376,6 +380,15 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         )?;
         writeln!(
             out,
+            "{}",
+            match base.estimator.symmetries {
+                Symmetries::None => "VAE-UNet estimates are one network pass (estimator:symmetries none, the thesis's protocol).",
+                Symmetries::Flips => "VAE-UNet estimates are the mean of the 4 mirror images of the grid (estimator:symmetries flips; none gives one pass, the thesis's protocol).",
+                Symmetries::Dihedral => "VAE-UNet estimates are the mean of the 8 symmetries of the grid (estimator:symmetries dihedral; none gives one pass, the thesis's protocol).",
+            }
+        )?;
+        writeln!(
+            out,
             "| model | MSE | RMSE | W_RMSE | R² | W_RMSE vs NoDrone | thesis W_RMSE (vs NoDrone) | frames | ms/estimate |"
         )?;
         writeln!(out, "|---|---|---|---|---|---|---|---|---|")?;
@@ -463,7 +476,8 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// `hetpatrol evaluate --bench`: imagine(10) latency on a 57×60 grid at batch 1, 1 and 2
-/// threads (p50/p99), and training samples/s (batch 16, 57×60) per scale.
+/// threads (p50/p99), the estimator's latency averaged over the flips and over the
+/// dihedral group (p50), and training samples/s (batch 16, 57×60) per scale.
 fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
     let scales: Vec<i64> = a
         .bench_scales
@@ -475,9 +489,14 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "| scale | params | threads | imagine(10) p50 ms | p99 ms | train samples/s (batch 16) |"
+        "| scale | params | threads | imagine(10) p50 ms | p99 ms | flips p50 ms | dihedral p50 ms | train samples/s (batch 16) |"
     )?;
-    writeln!(out, "|---|---|---|---|---|---|")?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|")?;
+    let text = vec![vec!["1"; w as usize].join(" "); h as usize].join("\n");
+    let lake = GridMap::from_text(&text).context("bench lake")?;
+    let lake_obs = EstimatorParams::default()
+        .observations(&lake)
+        .context("bench observations")?;
     for &scale in &scales {
         let cfg = ModelConfig::new(scale)?;
         tch::manual_seed(0);
@@ -500,6 +519,23 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
                 })
                 .collect();
             times.sort_by(f64::total_cmp);
+            // The estimator as the node runs it, over the flips and the dihedral group.
+            let mut est = VaeEstimator::from_network(Network::new(&cfg, Device::Cpu), "bench");
+            let mut ensemble = |symmetries: Symmetries| -> Result<f64> {
+                est.symmetries = symmetries;
+                let _ = est.estimate(&lake_obs, &lake)?;
+                let reps = if scale <= 2 { 10 } else { 30 };
+                let mut t: Vec<f64> = Vec::with_capacity(reps);
+                for _ in 0..reps {
+                    let started = Instant::now();
+                    let _ = est.estimate(&lake_obs, &lake)?;
+                    t.push(1e3 * started.elapsed().as_secs_f64());
+                }
+                t.sort_by(f64::total_cmp);
+                Ok(percentile(&t, 0.5))
+            };
+            let flips = ensemble(Symmetries::Flips)?;
+            let dihedral = ensemble(Symmetries::Dihedral)?;
             // Training throughput: a few steps of batch 16 on random frames.
             let mut train_net = Network::new(&cfg, Device::Cpu);
             let mut opt = crate::adam::Adam::new(&train_net.vs, 1e-3);
@@ -519,7 +555,7 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
             let sps = (16 * steps) as f64 / t.elapsed().as_secs_f64();
             writeln!(
                 out,
-                "| {scale} | {params} | {threads} | {:.2} | {:.2} | {sps:.1} |",
+                "| {scale} | {params} | {threads} | {:.2} | {:.2} | {flips:.2} | {dihedral:.2} | {sps:.1} |",
                 percentile(&times, 0.5),
                 percentile(&times, 0.99)
             )?;

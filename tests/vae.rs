@@ -261,8 +261,9 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
     assert!(png.exists());
     // The same episode with and without the exact measurements kept: by step 30 the drone
     // has covered part of the lake, and keeping its values can only help the network there.
-    let run = |keep: &str, json: bool| {
+    let run_with = |keep: &str, symmetries: &str, json: bool| {
         let keep = format!("estimator:keep_measured:={keep}");
+        let symmetries = format!("estimator:symmetries:={symmetries}");
         let mut args = vec![
             "evaluate",
             "--map",
@@ -271,6 +272,8 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
             "params/reference_ypacarai.yaml",
             "-p",
             &keep,
+            "-p",
+            &symmetries,
             "--episodes",
             "1",
             "--steps",
@@ -287,15 +290,44 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
         assert!(r.status.success(), "{}", stderr(&r));
         stdout(&r)
     };
+    let run = |keep: &str, json: bool| run_with(keep, "dihedral", json);
     let table = run("false", false);
     assert!(table.contains("| nonoise |"), "{table}");
     assert!(table.contains("keep_measured false"), "{table}");
-    let w_rmse = |keep| {
-        let v: serde_json::Value = serde_json::from_str(run(keep, true).trim()).expect("JSON");
-        v["nonoise"]["w_rmse_by_step"][29].as_f64().expect("number")
+    assert!(table.contains("symmetries dihedral"), "{table}");
+    let scores = |out: String| {
+        let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+        let at_29 = v["nonoise"]["w_rmse_by_step"][29].as_f64().expect("number");
+        (v["nonoise"]["w_rmse"].as_f64().expect("number"), at_29)
     };
-    let (kept, raw) = (w_rmse("true"), w_rmse("false"));
+    let (kept, raw) = (scores(run("true", true)).1, scores(run("false", true)).1);
     assert!(kept < raw, "keeping measurements: {kept} against {raw}");
+    // The mean over the grid's eight symmetries beats one pass of the same network (by 12%
+    // over this episode, 14% over the 50 of the static test).
+    let one_pass = run_with("true", "none", false);
+    assert!(one_pass.contains("symmetries none"), "{one_pass}");
+    let (dihedral, single) = (
+        scores(run("true", true)).0,
+        scores(run_with("true", "none", true)).0,
+    );
+    assert!(
+        dihedral < 0.95 * single,
+        "dihedral ensemble {dihedral} against one pass {single}"
+    );
+    let r = hetpatrol(&[
+        "evaluate",
+        "--map",
+        &map,
+        "-p",
+        "estimator:symmetries:=octagonal",
+        "--models",
+        "nonoise",
+    ]);
+    assert!(
+        !r.status.success() && stderr(&r).contains("unknown variant `octagonal`"),
+        "{}",
+        stderr(&r)
+    );
 }
 
 #[test]

@@ -115,6 +115,37 @@ impl Estimator for Box<dyn Estimator> {
     }
 }
 
+/// The symmetries of the grid an estimate is averaged over (test-time ensembling).
+///
+/// The world has no preferred direction: Shekel peaks, the fleets' moves and the random
+/// training lakes are the same mirrored or turned by a quarter. A network learns that
+/// only approximately, so its estimates of the mirrored inputs, mirrored back, differ a
+/// little, and their mean is closer to the truth than any one of them. Each symmetry costs
+/// one network pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Symmetries {
+    /// The input as it is: one pass.
+    None,
+    /// The input and its mirror images across rows, columns and both: four passes.
+    Flips,
+    /// The four flips of the input and of its transpose: the eight symmetries of a square
+    /// grid, eight passes.
+    #[default]
+    Dihedral,
+}
+
+impl Symmetries {
+    /// Network passes per estimate.
+    pub fn passes(self) -> usize {
+        match self {
+            Symmetries::None => 1,
+            Symmetries::Flips => 4,
+            Symmetries::Dihedral => 8,
+        }
+    }
+}
+
 /// Which estimator to run, as named on the command line or in the node's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorKind {
@@ -140,15 +171,20 @@ impl EstimatorKind {
         }
     }
 
-    /// Builds the estimator, wrapped in [`KeepMeasured`] when `keep_measured`. A VAE file
-    /// that is missing or corrupt is an error naming it.
-    pub fn build(&self, keep_measured: bool) -> Result<Box<dyn Estimator>, EstimateError> {
+    /// Builds the estimator, wrapped in [`KeepMeasured`] when `keep_measured`; a VAE-UNet
+    /// averages over `symmetries`. A VAE file that is missing or corrupt is an error naming
+    /// it.
+    pub fn build(
+        &self,
+        keep_measured: bool,
+        symmetries: Symmetries,
+    ) -> Result<Box<dyn Estimator>, EstimateError> {
         let est: Box<dyn Estimator> = match self {
             // The miopic map is the measurements: nothing to keep.
             EstimatorKind::Miopic => return Ok(Box::new(Miopic)),
             EstimatorKind::Knn => Box::new(crate::Knn::default()),
             EstimatorKind::Gp => Box::new(crate::GaussianProcess::default()),
-            EstimatorKind::Vae(path) => build_vae(path)?,
+            EstimatorKind::Vae(path) => build_vae(path, symmetries)?,
         };
         Ok(if keep_measured {
             Box::new(KeepMeasured::new(est))
@@ -159,14 +195,17 @@ impl EstimatorKind {
 }
 
 #[cfg(feature = "vae")]
-fn build_vae(path: &Path) -> Result<Box<dyn Estimator>, EstimateError> {
+fn build_vae(path: &Path, symmetries: Symmetries) -> Result<Box<dyn Estimator>, EstimateError> {
     crate::vae::VaeEstimator::load(path)
-        .map(|e| Box::new(e) as Box<dyn Estimator>)
+        .map(|mut e| {
+            e.symmetries = symmetries;
+            Box::new(e) as Box<dyn Estimator>
+        })
         .map_err(|e| EstimateError::Model(e.to_string()))
 }
 
 #[cfg(not(feature = "vae"))]
-fn build_vae(path: &Path) -> Result<Box<dyn Estimator>, EstimateError> {
+fn build_vae(path: &Path, _: Symmetries) -> Result<Box<dyn Estimator>, EstimateError> {
     Err(EstimateError::NoVae(path.display().to_string()))
 }
 

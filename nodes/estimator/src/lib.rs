@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 pub use baselines::{sampled_cells, GaussianProcess, Knn};
 pub use estimate::{
     shipped_model, shipped_model_path, Estimate, EstimateError, Estimator, EstimatorKind,
-    KeepMeasured, Miopic,
+    KeepMeasured, Miopic, Symmetries,
 };
 pub use metrics::{score, Scores};
 pub use miopic::{Measurement, MiopicMode, Observations};
@@ -75,6 +75,9 @@ pub struct EstimatorParams {
     /// ([`KeepMeasured`]); `false` publishes the estimator's own output everywhere (the
     /// thesis's protocol for the VAE-UNet, and the better choice when the truth changes).
     pub keep_measured: bool,
+    /// Grid symmetries the VAE-UNet's estimate is averaged over ([`Symmetries`]): `none`,
+    /// `flips` (4 passes) or `dihedral` (8). Other estimators ignore it.
+    pub symmetries: Symmetries,
 }
 
 impl Default for EstimatorParams {
@@ -87,6 +90,7 @@ impl Default for EstimatorParams {
             estimator: "auto".to_owned(),
             models_dir: "models".to_owned(),
             keep_measured: true,
+            symmetries: Symmetries::default(),
         }
     }
 }

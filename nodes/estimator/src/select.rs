@@ -151,7 +151,7 @@ pub fn build(
     let choice = choose(params, fleet)?;
     let est = choice
         .kind
-        .build(params.keep_measured)
+        .build(params.keep_measured, params.symmetries)
         .map_err(|e| match &choice.kind {
             EstimatorKind::Vae(path) => SelectError::Corrupt {
                 path: path.clone(),

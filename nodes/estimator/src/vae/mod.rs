@@ -6,7 +6,8 @@
 //!   average pooling (any grid of at least [`model::MIN_SIDE`] cells a side), `imagine(N)`.
 //! * [`loss`] — masked MSE, KL for log σ² heads, the VGG-16-bn perceptual term.
 //! * [`VaeEstimator`] — a trained model behind the crate's [`Estimator`]
-//!   trait, loaded from a safetensors file whose scale is read from the weights themselves.
+//!   trait, loaded from a safetensors file whose scale is read from the weights themselves,
+//!   its estimate averaged over the grid's [`Symmetries`] (by default all eight).
 //!
 //! # When to use
 //!
@@ -31,7 +32,7 @@ pub use tch;
 
 use tch::{nn, Device, Kind, Tensor};
 
-use crate::{Estimate, EstimateError, Estimator, Observations};
+use crate::{Estimate, EstimateError, Estimator, Observations, Symmetries};
 use hetpatrol_grid::GridMap;
 
 /// Errors of the VAE estimator.
@@ -143,12 +144,16 @@ pub fn mask_tensor(map: &GridMap) -> Tensor {
     Tensor::from_slice(&m).view([1, 1, h as i64, w as i64])
 }
 
-/// A trained VAE-UNet as an [`Estimator`]: `imagine(samples)` on CPU, batch 1.
+/// A trained VAE-UNet as an [`Estimator`]: `imagine(samples)` on CPU of the observations
+/// and of their mirror images and transposes ([`Symmetries`]), in batches of four, mapped
+/// back and averaged.
 #[derive(Debug)]
 pub struct VaeEstimator {
     network: Network,
     /// Prior samples per estimate (the thesis uses 10).
     pub samples: i64,
+    /// Grid symmetries the estimate is averaged over.
+    pub symmetries: Symmetries,
     name: String,
     /// The last map's water mask and its tensor: rebuilt when the lake changes, not only
     /// its shape (two lakes of one size differ).
@@ -162,6 +167,7 @@ impl VaeEstimator {
         Ok(VaeEstimator {
             network,
             samples: 10,
+            symmetries: Symmetries::default(),
             name: format!("vae:{}", path.display()),
             mask: None,
         })
@@ -172,6 +178,7 @@ impl VaeEstimator {
         VaeEstimator {
             network,
             samples: 10,
+            symmetries: Symmetries::default(),
             name: name.to_owned(),
             mask: None,
         }
@@ -196,11 +203,87 @@ impl VaeEstimator {
                 m
             }
         };
-        let x = input_tensor(obs).to_device(self.network.vs.device());
-        Ok(self
-            .network
-            .net
-            .imagine(&x, &mask.to_device(self.network.vs.device()), self.samples))
+        let device = self.network.vs.device();
+        let x = input_tensor(obs).to_device(device);
+        let mask = mask.to_device(device);
+        let net = &self.network.net;
+        Ok(match self.symmetries {
+            Symmetries::None => net.imagine(&x, &mask, self.samples),
+            Symmetries::Flips => {
+                let parts = [self.imagine_flips(&x, &mask)];
+                combine(&parts)
+            }
+            Symmetries::Dihedral => {
+                let (xt, mt) = (x.transpose(2, 3), mask.transpose(2, 3));
+                let turned = self.imagine_flips(&xt, &mt);
+                let parts = [
+                    self.imagine_flips(&x, &mask),
+                    (turned.0.transpose(2, 3), turned.1.transpose(2, 3)),
+                ];
+                combine(&parts)
+            }
+        })
+    }
+
+    /// Means and variances `(4, 1, H, W)` of the four flips of `x`, flipped back: one batch
+    /// of four through the network.
+    fn imagine_flips(&self, x: &Tensor, mask: &Tensor) -> (Tensor, Tensor) {
+        let flips =
+            |t: &Tensor| Tensor::cat(&[t.shallow_clone(), flip(t, 0), flip(t, 1), flip(t, 2)], 0);
+        let im = self.network.net.imagine(
+            &flips(x).contiguous(),
+            &flips(mask).contiguous(),
+            self.samples,
+        );
+        let back = |t: &Tensor| {
+            let k: Vec<Tensor> = (0..4).map(|i| t.narrow(0, i, 1)).collect();
+            Tensor::cat(
+                &[
+                    k[0].shallow_clone(),
+                    flip(&k[1], 0),
+                    flip(&k[2], 1),
+                    flip(&k[3], 2),
+                ],
+                0,
+            )
+        };
+        (back(&im.mean), back(&im.std.square()))
+    }
+}
+
+/// Mirror image of `(B, C, H, W)` `t`: `0` across columns (left-right), `1` across rows
+/// (up-down), `2` both (a half turn).
+fn flip(t: &Tensor, which: u8) -> Tensor {
+    match which {
+        0 => t.flip([3]),
+        1 => t.flip([2]),
+        _ => t.flip([2, 3]),
+    }
+}
+
+/// One estimate from the symmetric ones: the mean of their means, and the standard
+/// deviation of the mixture (mean variance plus the variance between the means).
+fn combine(parts: &[(Tensor, Tensor)]) -> Imagined {
+    let means = Tensor::cat(
+        &parts
+            .iter()
+            .map(|p| p.0.shallow_clone())
+            .collect::<Vec<_>>(),
+        0,
+    );
+    let vars = Tensor::cat(
+        &parts
+            .iter()
+            .map(|p| p.1.shallow_clone())
+            .collect::<Vec<_>>(),
+        0,
+    );
+    let mean = means.mean_dim(0i64, true, Kind::Float);
+    let spread = (&means - &mean).square().mean_dim(0i64, true, Kind::Float);
+    let var = vars.mean_dim(0i64, true, Kind::Float) + spread;
+    Imagined {
+        mean,
+        std: var.clamp_min(0.0).sqrt(),
     }
 }
 

@@ -253,3 +253,131 @@ fn a_new_lake_of_the_same_size_gets_its_own_land() {
         }
     }
 }
+
+/// A scale-16 network whose prior has no spread, so its estimate is a deterministic
+/// function of the input.
+fn noiseless_estimator() -> VaeEstimator {
+    let n = Network::new(&ModelConfig::new(16).expect("valid"), Device::Cpu);
+    tch::no_grad(|| {
+        for (name, mut t) in n.vs.variables() {
+            if name.starts_with("prior_encoder.logvar.") {
+                let _ = t.fill_(if name.ends_with("bias") { -80.0 } else { 0.0 });
+            }
+        }
+    });
+    let mut est = VaeEstimator::from_network(n, "tiny");
+    est.samples = 2;
+    est
+}
+
+#[test]
+fn the_symmetry_ensemble_commutes_with_mirroring_and_transposing() {
+    use hetpatrol_grid::{Cell, Sample};
+    let _rng = setup();
+    let mut est = noiseless_estimator();
+    let (h, w) = (17usize, 21usize);
+    // An irregular lake, so no symmetry of the input hides one of the network.
+    let water = |r: usize, c: usize| (r * 7 + c * 3) % 11 != 0 && !(r < 4 && c > 15);
+    let text = |rows: usize, cols: usize, at: &dyn Fn(usize, usize) -> bool| {
+        (0..rows)
+            .map(|r| {
+                (0..cols)
+                    .map(|c| if at(r, c) { "1" } else { "0" })
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let cells: Vec<(usize, usize, f32)> = [(2, 3, 0.9), (8, 10, 0.4), (15, 19, 0.7), (5, 14, 0.2)]
+        .into_iter()
+        .filter(|&(r, c, _)| water(r, c))
+        .collect();
+    assert!(cells.len() >= 3);
+    // (row, col) of the original grid → the transformed grid's cell and its shape.
+    type Move = fn(usize, usize, usize, usize) -> (usize, usize);
+    let moves: [(&str, Move); 2] = [
+        ("left-right mirror", |r, c, _, w| (r, w - 1 - c)),
+        ("transpose", |r, c, _, _| (c, r)),
+    ];
+    let estimate = |est: &mut VaeEstimator, mv: Option<Move>| {
+        let (th, tw) = match mv {
+            Some(m) if m(0, 1, h, w) == (1, 0) => (w, h),
+            _ => (h, w),
+        };
+        let at = |r: usize, c: usize| {
+            (0..h).any(|r0| {
+                (0..w).any(|c0| {
+                    let to = mv.map_or((r0, c0), |m| m(r0, c0, h, w));
+                    to == (r, c) && water(r0, c0)
+                })
+            })
+        };
+        let map = GridMap::from_text(&text(th, tw, &at)).expect("valid");
+        let mut obs = crate::EstimatorParams::default()
+            .observations(&map)
+            .expect("valid");
+        let samples: Vec<Sample> = cells
+            .iter()
+            .map(|&(r, c, value)| {
+                let (r, c) = mv.map_or((r, c), |m| m(r, c, h, w));
+                Sample {
+                    cell: Cell::new(r as i32, c as i32),
+                    value,
+                }
+            })
+            .collect();
+        obs.ingest_samples(&map, &samples);
+        let e = est.estimate(&obs, &map).expect("estimate");
+        // Back on the original grid.
+        let mut mean = vec![0.0f32; h * w];
+        let mut std = vec![0.0f32; h * w];
+        for r in 0..h {
+            for c in 0..w {
+                let (tr, tc) = mv.map_or((r, c), |m| m(r, c, h, w));
+                mean[r * w + c] = e.mean[tr * tw + tc];
+                std[r * w + c] = e.std.as_ref().expect("std")[tr * tw + tc];
+            }
+        }
+        (mean, std)
+    };
+    let largest_gap = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0f32, f32::max)
+    };
+    for (name, mv) in moves {
+        est.symmetries = Symmetries::Dihedral;
+        let (m0, s0) = estimate(&mut est, None);
+        let (m1, s1) = estimate(&mut est, Some(mv));
+        assert!(
+            largest_gap(&m0, &m1) < 1e-5,
+            "dihedral, {name}: {}",
+            largest_gap(&m0, &m1)
+        );
+        assert!(largest_gap(&s0, &s1) < 1e-5, "dihedral std, {name}");
+        // The spread between the eight passes is in the standard deviation.
+        assert!(s0.iter().any(|&s| s > 1e-4), "dihedral std is the spread");
+        // A single pass of an untrained network is not symmetric: the test can tell.
+        est.symmetries = Symmetries::None;
+        let (n0, _) = estimate(&mut est, None);
+        let (n1, _) = estimate(&mut est, Some(mv));
+        assert!(
+            largest_gap(&n0, &n1) > 1e-4,
+            "one pass, {name}: {}",
+            largest_gap(&n0, &n1)
+        );
+    }
+    // Flips alone handle the mirror, not the transpose.
+    est.symmetries = Symmetries::Flips;
+    let (f0, _) = estimate(&mut est, None);
+    let (f1, _) = estimate(&mut est, Some(moves[0].1));
+    assert!(largest_gap(&f0, &f1) < 1e-5, "flips, mirror");
+    let (f2, _) = estimate(&mut est, Some(moves[1].1));
+    assert!(
+        largest_gap(&f0, &f2) > 1e-4,
+        "flips, transpose: {}",
+        largest_gap(&f0, &f2)
+    );
+}
