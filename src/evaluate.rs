@@ -206,14 +206,14 @@ fn evaluate_model(
     stride: usize,
 ) -> Result<ModelResult> {
     // Fail early, on the caller's thread, with the file name.
-    let keep = &params.estimator;
-    drop(make_estimator(name, &a.models_dir, a.samples, keep)?);
+    let setting = &params.estimator;
+    drop(make_estimator(name, &a.models_dir, a.samples, setting)?);
     let started = Instant::now();
     let per_episode = (0..episodes)
         .into_par_iter()
         .map(|k| -> Result<(ScoreMean, Vec<f64>, f64)> {
             let seed = a.seed + k as u64;
-            let mut est = make_estimator(name, &a.models_dir, a.samples, keep)?;
+            let mut est = make_estimator(name, &a.models_dir, a.samples, setting)?;
             let (mut fleet, _) = Fleet::new(map.clone(), params, seed)?;
             let mut acc = ScoreMean::default();
             let mut curve = vec![f64::NAN; steps];
