@@ -475,6 +475,21 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
+/// Wall times in ms of `reps` calls of `f` after `warmup` untimed ones, sorted.
+fn sorted_ms(warmup: usize, reps: usize, mut f: impl FnMut() -> Result<()>) -> Result<Vec<f64>> {
+    for _ in 0..warmup {
+        f()?;
+    }
+    let mut times = Vec::with_capacity(reps);
+    for _ in 0..reps {
+        let started = Instant::now();
+        f()?;
+        times.push(1e3 * started.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(times)
+}
+
 /// `hetpatrol evaluate --bench`: imagine(10) latency on a 57×60 grid at batch 1, 1 and 2
 /// threads (p50/p99), the estimator's latency averaged over the flips and over the
 /// dihedral group (p50), and training samples/s (batch 16, 57×60) per scale.
@@ -506,32 +521,20 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
         let mask = Tensor::ones([1, 1, h, w], (Kind::Float, Device::Cpu));
         for threads in [1, 2] {
             tch::set_num_threads(threads);
-            for _ in 0..3 {
-                let _ = net.net.imagine(&obs, &mask, 10);
-            }
             let reps = if scale <= 2 { 30 } else { 100 };
-            let mut times: Vec<f64> = (0..reps)
-                .map(|_| {
-                    let t = Instant::now();
-                    let im = net.net.imagine(&obs, &mask, 10);
-                    let _ = im.mean.double_value(&[0, 0, 0, 0]);
-                    1e3 * t.elapsed().as_secs_f64()
-                })
-                .collect();
-            times.sort_by(f64::total_cmp);
+            let times = sorted_ms(3, reps, || {
+                let im = net.net.imagine(&obs, &mask, 10);
+                let _ = im.mean.double_value(&[0, 0, 0, 0]);
+                Ok(())
+            })?;
             // The estimator as the node runs it, over the flips and the dihedral group.
             let mut est = VaeEstimator::from_network(Network::new(&cfg, Device::Cpu), "bench");
             let mut ensemble = |symmetries: Symmetries| -> Result<f64> {
                 est.symmetries = symmetries;
-                let _ = est.estimate(&lake_obs, &lake)?;
-                let reps = if scale <= 2 { 10 } else { 30 };
-                let mut t: Vec<f64> = Vec::with_capacity(reps);
-                for _ in 0..reps {
-                    let started = Instant::now();
-                    let _ = est.estimate(&lake_obs, &lake)?;
-                    t.push(1e3 * started.elapsed().as_secs_f64());
-                }
-                t.sort_by(f64::total_cmp);
+                let t = sorted_ms(1, if scale <= 2 { 10 } else { 30 }, || {
+                    est.estimate(&lake_obs, &lake)?;
+                    Ok(())
+                })?;
                 Ok(percentile(&t, 0.5))
             };
             let flips = ensemble(Symmetries::Flips)?;

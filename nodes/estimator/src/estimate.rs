@@ -135,17 +135,6 @@ pub enum Symmetries {
     Dihedral,
 }
 
-impl Symmetries {
-    /// Network passes per estimate.
-    pub fn passes(self) -> usize {
-        match self {
-            Symmetries::None => 1,
-            Symmetries::Flips => 4,
-            Symmetries::Dihedral => 8,
-        }
-    }
-}
-
 /// Which estimator to run, as named on the command line or in the node's parameters.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorKind {

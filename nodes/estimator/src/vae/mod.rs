@@ -210,80 +210,67 @@ impl VaeEstimator {
         Ok(match self.symmetries {
             Symmetries::None => net.imagine(&x, &mask, self.samples),
             Symmetries::Flips => {
-                let parts = [self.imagine_flips(&x, &mask)];
-                combine(&parts)
+                let (means, vars) = self.imagine_mirrors(&x, &mask);
+                combine(&means, &vars)
             }
             Symmetries::Dihedral => {
-                let (xt, mt) = (x.transpose(2, 3), mask.transpose(2, 3));
-                let turned = self.imagine_flips(&xt, &mt);
-                let parts = [
-                    self.imagine_flips(&x, &mask),
-                    (turned.0.transpose(2, 3), turned.1.transpose(2, 3)),
-                ];
-                combine(&parts)
+                let (means, vars) = self.imagine_mirrors(&x, &mask);
+                let (t_means, t_vars) =
+                    self.imagine_mirrors(&x.transpose(2, 3), &mask.transpose(2, 3));
+                combine(
+                    &Tensor::cat(&[means, t_means.transpose(2, 3)], 0),
+                    &Tensor::cat(&[vars, t_vars.transpose(2, 3)], 0),
+                )
             }
         })
     }
 
-    /// Means and variances `(4, 1, H, W)` of the four flips of `x`, flipped back: one batch
-    /// of four through the network.
-    fn imagine_flips(&self, x: &Tensor, mask: &Tensor) -> (Tensor, Tensor) {
-        let flips =
-            |t: &Tensor| Tensor::cat(&[t.shallow_clone(), flip(t, 0), flip(t, 1), flip(t, 2)], 0);
+    /// Means and variances `(4, 1, H, W)` of `x` and its three mirror images, mirrored
+    /// back: one batch of four through the network.
+    fn imagine_mirrors(&self, x: &Tensor, mask: &Tensor) -> (Tensor, Tensor) {
         let im = self.network.net.imagine(
-            &flips(x).contiguous(),
-            &flips(mask).contiguous(),
+            &with_mirrors(x).contiguous(),
+            &with_mirrors(mask).contiguous(),
             self.samples,
         );
-        let back = |t: &Tensor| {
-            let k: Vec<Tensor> = (0..4).map(|i| t.narrow(0, i, 1)).collect();
-            Tensor::cat(
-                &[
-                    k[0].shallow_clone(),
-                    flip(&k[1], 0),
-                    flip(&k[2], 1),
-                    flip(&k[3], 2),
-                ],
-                0,
-            )
-        };
-        (back(&im.mean), back(&im.std.square()))
+        (unmirror(&im.mean), unmirror(&im.std.square()))
     }
 }
 
-/// Mirror image of `(B, C, H, W)` `t`: `0` across columns (left-right), `1` across rows
-/// (up-down), `2` both (a half turn).
-fn flip(t: &Tensor, which: u8) -> Tensor {
-    match which {
-        0 => t.flip([3]),
-        1 => t.flip([2]),
-        _ => t.flip([2, 3]),
-    }
+/// The dimensions of `(B, C, H, W)` each mirror image flips: columns (left-right), rows
+/// (up-down), both (a half turn).
+const MIRRORS: [&[i64]; 3] = [&[3], &[2], &[2, 3]];
+
+/// `t` (batch 1) followed by its three [`MIRRORS`]: batch 4.
+fn with_mirrors(t: &Tensor) -> Tensor {
+    let mut all = vec![t.shallow_clone()];
+    all.extend(MIRRORS.iter().map(|d| t.flip(*d)));
+    Tensor::cat(&all, 0)
 }
 
-/// One estimate from the symmetric ones: the mean of their means, and the standard
-/// deviation of the mixture (mean variance plus the variance between the means).
-fn combine(parts: &[(Tensor, Tensor)]) -> Imagined {
-    let means = Tensor::cat(
-        &parts
+/// The inverse of [`with_mirrors`] applied to each item of a batch of 4 (each mirror is its
+/// own inverse), so every item lines up with the original grid.
+fn unmirror(t: &Tensor) -> Tensor {
+    let mut all = vec![t.narrow(0, 0, 1)];
+    all.extend(
+        MIRRORS
             .iter()
-            .map(|p| p.0.shallow_clone())
-            .collect::<Vec<_>>(),
-        0,
+            .zip(1..)
+            .map(|(d, i)| t.narrow(0, i, 1).flip(*d)),
     );
-    let vars = Tensor::cat(
-        &parts
-            .iter()
-            .map(|p| p.1.shallow_clone())
-            .collect::<Vec<_>>(),
-        0,
-    );
+    Tensor::cat(&all, 0)
+}
+
+/// One estimate from the symmetric ones, `(K, 1, H, W)` means and variances: the mean of
+/// the means, and the standard deviation of the mixture (mean variance plus the variance
+/// between the means).
+fn combine(means: &Tensor, vars: &Tensor) -> Imagined {
     let mean = means.mean_dim(0i64, true, Kind::Float);
-    let spread = (&means - &mean).square().mean_dim(0i64, true, Kind::Float);
+    let spread = (means - &mean).square().mean_dim(0i64, true, Kind::Float);
     let var = vars.mean_dim(0i64, true, Kind::Float) + spread;
     Imagined {
         mean,
-        std: var.clamp_min(0.0).sqrt(),
+        std: var.sqrt(),
     }
 }
 
