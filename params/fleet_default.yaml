@@ -7,6 +7,13 @@
 /**:
   ros__parameters:
     use_sim_time: true
+    # Deterministic mode: the world advances only when every node has answered for the
+    # current state, so the DDS fleet reproduces the headless one bit for bit. Needs sim
+    # time; a fleet with real vehicles runs with lockstep: false.
+    lockstep: true
+    # A vehicle whose planner (or, free running, whose pose) is silent this long, in wall
+    # seconds, is taken out of the fleet until it comes back.
+    vehicle_timeout_s: 5.0
     # ASV influence disk radius, in cells (2 → the 13-cell disk).
     influence_radius: 2.0
     # Drone camera square side, in cells (odd).
@@ -16,15 +23,25 @@ world_sim:
   ros__parameters:
     # Empty: the embedded default lake. Otherwise a 0/1 text grid or a GeoJSON polygon.
     map_file: ""
+    # Cell side in metres: GeoJSON maps (and the embedded lake) are rasterised at it, a text
+    # grid's cells are this size.
+    cell_size_m: 170.0
     seed: 0
     # Starts as [row, col] on the embedded lake (109×45 cells of 170 m), in its wide southern
     # basin like the thesis fleet; a start on land moves to the nearest free water cell.
     asv_starts: [[60, 17], [68, 24], [61, 28], [53, 24]]
     drone_starts: [[30, 12]]
+    # Real vehicles among the starts' (asv_k, drone_k): not simulated, their poses and
+    # samples come from outside (needs lockstep: false).
+    external_vehicles: []
     # One-cell mini-moves per ASV move.
     movement_length: 2
+    # ASV speed in m/s: 6 km/h. One thesis time unit (an ASV cell) is cell_size_m / this.
+    asv_speed_mps: 1.6666666666666667
     # Drone speed / ASV speed: 70 km/h over 6 km/h.
     speed_ratio: 11.67
+    # Free running (lockstep: false): simulated vehicles report their pose this often (s).
+    pose_period_s: 1.0
     ground_truth:
       max_peaks: 6
       dynamic: false
@@ -37,6 +54,13 @@ asv:
     planner: random
     # Cells checked ahead along the heading (twice the move, as the thesis datasets).
     lookahead: 4
+    # sim: simulated by world_sim | ros: a vehicle on <ns>/pose or <ns>/fix and <ns>/goal |
+    # mavros: a MAVROS autopilot under <ns>/mavros.
+    bridge: sim
+    # The planner's claim goes out again this often (s): its heartbeat.
+    heartbeat_s: 1.0
+    # Free running: a new goal after this many times a move's time without arriving.
+    goal_timeout_factor: 3.0
 
 drone_camera:
   ros__parameters:
@@ -44,6 +68,9 @@ drone_camera:
     noise: nonoise
     fisheye_side: 5
     planner: random
+    bridge: sim
+    heartbeat_s: 1.0
+    goal_timeout_factor: 3.0
 
 coordinator:
   ros__parameters:
@@ -52,6 +79,8 @@ coordinator:
     update_only_with_asv: false
     # λ of eq. 4.
     min_information_importance: 1.0
+    # Free running: the idleness maps and metrics go out this often (s).
+    idleness_period_s: 1.0
 
 estimator:
   ros__parameters:
@@ -74,3 +103,7 @@ estimator:
     # none (one pass, the thesis's protocol) | flips (the 4 mirror images) | dihedral (the 8:
     # mirror images of the grid and of its transpose). Other estimators ignore it.
     symmetries: dihedral
+    # Free running: at most one estimate this often (s), as soon as new data came in.
+    estimate_period_s: 0.02
+    # VAE-UNet: prior samples per estimate (imagine(N), the thesis's 10).
+    prior_samples: 10

@@ -11,10 +11,10 @@ use std::time::Instant;
 use anyhow::Result;
 use serde::Serialize;
 
-use crate::cli::load_map;
-use crate::config::FleetParams;
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::{GridMap, LoadedMap, MapSource, NoiseKind};
+
 use crate::dataset::{DatasetJob, Split};
-use crate::fleet::Fleet;
 use crate::simulate::run_episode;
 
 #[derive(Serialize)]
@@ -28,10 +28,10 @@ struct Row {
 fn time_fleet(
     case: &str,
     params: &FleetParams,
-    map: &std::sync::Arc<hetpatrol_grid::GridMap>,
+    loaded: &LoadedMap,
     episodes: usize,
 ) -> Result<Row> {
-    let (mut fleet, _) = Fleet::new(map.clone(), params, 10_000)?;
+    let (mut fleet, _) = HeadlessBus::with_miopic(loaded.clone(), params, 10_000)?;
     let steps = 321;
     let t0 = Instant::now();
     for k in 0..episodes {
@@ -48,7 +48,7 @@ fn time_fleet(
 }
 
 /// Spreads `n` starts over the water cells of `map`, deterministically.
-fn spread(map: &hetpatrol_grid::GridMap, n: usize, offset: usize) -> Vec<[i32; 2]> {
+pub fn spread(map: &GridMap, n: usize, offset: usize) -> Vec<[i32; 2]> {
     let w = map.water_cells();
     (0..n)
         .map(|k| {
@@ -66,28 +66,32 @@ pub fn run(
     json: bool,
 ) -> Result<ExitCode> {
     let base = FleetParams::defaults()?;
-    let file = map.map(|p| p.display().to_string()).unwrap_or_default();
-    let (map, source) = load_map(&file, base.world.cell_size_m)?;
+    let loaded = MapSource {
+        file: map.map(|p| p.display().to_string()).unwrap_or_default(),
+        cell_size_m: base.world.cell_size_m,
+    }
+    .load()?;
+    let (map, source) = (&loaded.map, loaded.description.clone());
     let mut rows = Vec::new();
     rows.push(time_fleet(
         "4 ASV + 1 drone, nonoise, one thread",
         &base,
-        &map,
+        &loaded,
         episodes,
     )?);
     let mut square = base.clone();
     square.estimator.influence_drone_visited_map = true;
-    square.drone.noise = "fisheye".into();
+    square.drone.noise = NoiseKind::FishEye;
     rows.push(time_fleet(
         "4 ASV + 1 drone, fisheye + square, one thread",
         &square,
-        &map,
+        &loaded,
         episodes,
     )?);
     rows.push(time_fleet(
         "4 ASV only, one thread",
         &base.clone().without_drones(),
-        &map,
+        &loaded,
         episodes,
     )?);
     let mut dynamic = base.clone();
@@ -95,16 +99,16 @@ pub fn run(
     rows.push(time_fleet(
         "4 ASV + 1 drone, dynamic truth, one thread",
         &dynamic,
-        &map,
+        &loaded,
         (episodes / 4).max(1),
     )?);
     let mut large = base.clone();
-    large.world.asv_starts = spread(&map, 40, 0);
-    large.world.drone_starts = spread(&map, 10, 7);
+    large.world.asv_starts = spread(map, 40, 0);
+    large.world.drone_starts = spread(map, 10, 7);
     rows.push(time_fleet(
         "40 ASV + 10 drones, one thread",
         &large,
-        &map,
+        &loaded,
         (episodes / 4).max(1),
     )?);
     if dataset_episodes > 0 {
@@ -116,7 +120,7 @@ pub fn run(
             out: dir.clone(),
             map_source: source.clone(),
         };
-        let w = crate::dataset::write(map.clone(), &base, &job, false)?;
+        let w = crate::dataset::write(&loaded, &base, &job, false)?;
         let events = (dataset_episodes * 321) as u64;
         rows.push(Row {
             case: format!(

@@ -2,18 +2,17 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
-use hetpatrol_grid::{default_lake, GridMap};
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::{LoadedMap, NoiseKind};
+use hetpatrol_protocol::AgentKind;
 
-use crate::config::FleetParams;
 use crate::dataset::{DatasetJob, Split};
-use crate::fleet::Fleet;
 use crate::render::{render_png, Scene};
-use crate::simulate::{run_episode, SimulateJob, Summary};
+use crate::simulate::{SimulateJob, Summary};
 
 /// Water-quality monitoring by a heterogeneous fleet of ASVs and drones.
 #[derive(Parser, Debug)]
@@ -52,9 +51,10 @@ pub enum Command {
     Evaluate(crate::evaluate::EvaluateArgs),
 }
 
-/// Options shared by every command that builds a fleet.
+/// The scenario every command that builds a fleet reads: map, params file, overrides and
+/// shorthand flags.
 #[derive(Args, Debug, Clone, Default)]
-pub struct FleetArgs {
+pub struct ScenarioArgs {
     /// Map: a 0/1 text grid or a GeoJSON polygon (default: the params' map_file, else the
     /// embedded Lake Ypacaraí).
     #[arg(long)]
@@ -65,9 +65,9 @@ pub struct FleetArgs {
     /// Parameter override `node:name:=value` (or `name:=value` for every node); repeatable.
     #[arg(short = 'p', long = "param", value_name = "NODE:NAME:=VALUE")]
     pub overrides: Vec<String>,
-    /// Drone camera noise filter.
-    #[arg(long, value_parser = ["nonoise", "mean", "fisheye"])]
-    pub noise: Option<String>,
+    /// Drone camera noise filter: nonoise, mean or fisheye.
+    #[arg(long, value_parser = NoiseKind::parse)]
+    pub noise: Option<NoiseKind>,
     /// Drones mark their whole camera square as visited (influence_drone_visited_map).
     #[arg(long)]
     pub drone_visited_square: bool,
@@ -82,12 +82,17 @@ pub struct FleetArgs {
     pub peak_change: Option<u32>,
 }
 
-impl FleetArgs {
+impl ScenarioArgs {
     /// The parameters after the params file, `-p` overrides and then the flags.
     pub fn params(&self) -> Result<FleetParams> {
-        let mut p = FleetParams::load(self.params.as_deref(), &self.overrides)?;
-        if let Some(noise) = &self.noise {
-            p.drone.noise.clone_from(noise);
+        let (mut p, _) = FleetParams::load(self.params.as_deref(), &self.overrides).with_context(
+            || match &self.params {
+                Some(f) => format!("parameters from {}", f.display()),
+                None => "default parameters".to_owned(),
+            },
+        )?;
+        if let Some(noise) = self.noise {
+            p.drone.noise = noise;
         }
         if self.drone_visited_square {
             p.estimator.influence_drone_visited_map = true;
@@ -108,28 +113,16 @@ impl FleetArgs {
     }
 
     /// The map named by the parameters, or the embedded lake.
-    pub fn map(&self, params: &FleetParams) -> Result<(Arc<GridMap>, String)> {
-        load_map(&params.world.map_file, params.world.cell_size_m)
+    pub fn map(&self, params: &FleetParams) -> Result<LoadedMap> {
+        params.world.map_source().load().context("loading the map")
     }
-}
-
-/// Loads a map file, or the embedded lake when `file` is empty.
-pub fn load_map(file: &str, cell_size_m: f64) -> Result<(Arc<GridMap>, String)> {
-    if file.is_empty() {
-        return Ok((
-            Arc::new(default_lake().clone()),
-            "embedded Lake Ypacaraí".to_owned(),
-        ));
-    }
-    let map = GridMap::load(Path::new(file), cell_size_m).context("loading the map")?;
-    Ok((Arc::new(map), file.to_owned()))
 }
 
 /// `hetpatrol simulate`.
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
     #[command(flatten)]
-    fleet: FleetArgs,
+    fleet: ScenarioArgs,
     /// Episodes.
     #[arg(long, default_value_t = 50)]
     episodes: usize,
@@ -151,7 +144,7 @@ pub struct SimulateArgs {
 #[derive(Args, Debug)]
 pub struct DatasetArgs {
     #[command(flatten)]
-    fleet: FleetArgs,
+    fleet: ScenarioArgs,
     /// Split: train (seeds 0..), validation (20000..), test (10000..).
     #[arg(long = "set", value_enum)]
     split: Split,
@@ -173,7 +166,7 @@ pub struct DatasetArgs {
 #[derive(Args, Debug)]
 pub struct RenderArgs {
     #[command(flatten)]
-    fleet: FleetArgs,
+    fleet: ScenarioArgs,
     /// Episode seed.
     #[arg(long, default_value_t = 10_000)]
     seed: u64,
@@ -254,16 +247,19 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         bail!("--episodes and --steps must be at least 1");
     }
     let params = a.fleet.params()?;
-    let (map, source) = a.fleet.map(&params)?;
-    let (_, notes) = Fleet::new(map.clone(), &params, a.seed)?;
+    let loaded = a.fleet.map(&params)?;
+    let (bus, notes) = HeadlessBus::new(loaded.clone(), &params, a.seed)?;
     note_starts(&notes);
+    let map = &loaded.map;
     tracing::info!(
-        "simulating {} episodes × {} events on {source} ({}×{}, {} water cells)",
+        "simulating {} episodes × {} events on {} ({}×{}, {} water cells), estimator {}",
         a.episodes,
         a.steps,
+        loaded.description,
         map.rows(),
         map.cols(),
-        map.water_count()
+        map.water_count(),
+        bus.estimator().estimator_name()
     );
     let job = SimulateJob {
         episodes: a.episodes,
@@ -271,7 +267,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         seed: a.seed,
     };
     let t0 = Instant::now();
-    let stats = crate::simulate::run(map.clone(), &params, &job)?;
+    let stats = crate::simulate::run(&loaded, &params, &job)?;
     let summary = Summary::new(
         &stats,
         a.steps,
@@ -280,7 +276,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         rayon::current_num_threads(),
     );
     if let Some(path) = &a.render {
-        render_episode(map, &params, a.seed, a.steps, path)?;
+        render_episode(&loaded, &params, a.seed, a.steps, path)?;
     }
     let mut out = std::io::stdout().lock();
     if a.json {
@@ -364,21 +360,21 @@ fn print_summary(out: &mut impl Write, s: &Summary) -> Result<()> {
 
 fn dataset(a: DatasetArgs) -> Result<ExitCode> {
     let params = a.fleet.params()?;
-    let (map, source) = a.fleet.map(&params)?;
+    let loaded = a.fleet.map(&params)?;
     let episodes = a.episodes.unwrap_or(a.split.default_episodes());
     if episodes == 0 || a.steps == 0 {
         bail!("--episodes and --steps must be at least 1");
     }
-    let (_, notes) = Fleet::new(map.clone(), &params, 0)?;
+    let (_, notes) = HeadlessBus::with_miopic(loaded.clone(), &params, 0)?;
     note_starts(&notes);
     let job = DatasetJob {
         split: a.split,
         episodes,
         steps: a.steps,
         out: a.out,
-        map_source: source,
+        map_source: loaded.description.clone(),
     };
-    let w = crate::dataset::write(map, &params, &job, !a.quiet)?;
+    let w = crate::dataset::write(&loaded, &params, &job, !a.quiet)?;
     tracing::info!(
         "wrote {} and {} in {:.1} s",
         w.trajectories.display(),
@@ -390,45 +386,32 @@ fn dataset(a: DatasetArgs) -> Result<ExitCode> {
 
 fn render(a: RenderArgs) -> Result<ExitCode> {
     let params = a.fleet.params()?;
-    let (map, _) = a.fleet.map(&params)?;
-    render_episode(map, &params, a.seed, a.steps, &a.out)?;
+    let loaded = a.fleet.map(&params)?;
+    render_episode(&loaded, &params, a.seed, a.steps, &a.out)?;
     tracing::info!("wrote {}", a.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
-/// Runs episode `seed` for `steps` events, recording trails, and renders its final state.
+/// Runs episode `seed` for `steps` events and renders its final state.
 pub fn render_episode(
-    map: Arc<GridMap>,
+    loaded: &LoadedMap,
     params: &FleetParams,
     seed: u64,
     steps: usize,
     path: &Path,
 ) -> Result<()> {
-    let (mut fleet, notes) = Fleet::new(map.clone(), params, seed)?;
+    let (mut fleet, notes) = HeadlessBus::new(loaded.clone(), params, seed)?;
     note_starts(&notes);
-    let mut asv_trails: Vec<Vec<_>> = Vec::new();
-    let mut drone_trails: Vec<Vec<_>> = Vec::new();
-    fleet.reset(seed);
-    asv_trails.extend(fleet.world().asvs().iter().map(|&c| vec![c]));
-    drone_trails.extend(fleet.world().drones().iter().map(|&c| vec![c]));
-    run_episode(&mut fleet, seed, steps, |f, _| {
-        let ev = f.event();
-        if ev.asv_moved {
-            for (k, r) in ev.asvs.iter().enumerate() {
-                asv_trails[k].extend_from_slice(&r.motion.visited);
-            }
-        }
-        for k in ev.captured_drones() {
-            drone_trails[k].push(ev.drones[k].cell);
-        }
-    })?;
+    crate::simulate::run_episode(&mut fleet, seed, steps, |_, _| {})?;
     let obs = fleet.observations();
     let m = fleet.metrics();
+    let asv_trails = fleet.trails().of_kind(AgentKind::Asv);
+    let drone_trails = fleet.trails().of_kind(AgentKind::Drone);
     let scene = Scene {
-        map: &map,
+        map: &loaded.map,
         title: format!(
             "seed {seed} · {steps} events · {} · coverage {:.0}%",
-            params.drone.noise,
+            params.model_name(),
             100.0 * m.coverage
         ),
         truth: fleet.world().truth().values(),
@@ -439,7 +422,7 @@ pub fn render_episode(
         miopic: Some(obs.miopic()),
         visited: obs.visited().as_slice(),
         camera_side: params.world.influence_side,
-        estimate: None,
+        estimate: Some(&fleet.estimate().mean),
     };
     render_png(&scene, path)
 }

@@ -7,17 +7,15 @@
 //! * `dataset_<set>.json`: every parameter, the seeds and the shapes.
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::sync_channel;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use hetpatrol_grid::GridMap;
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::LoadedMap;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::config::FleetParams;
-use crate::fleet::Fleet;
 use crate::npy::{Dtype, NpyWriter};
 use crate::simulate::run_episode;
 
@@ -128,7 +126,7 @@ fn quantise(x: f32) -> u8 {
 
 /// One episode's frames and ground truths, encoded.
 fn episode_bytes(
-    fleet: &mut Fleet,
+    fleet: &mut HeadlessBus,
     seed: u64,
     steps: usize,
     moving_truth: bool,
@@ -156,14 +154,14 @@ fn episode_bytes(
 /// Writes a dataset, generating episodes on every rayon thread and writing them in seed
 /// order from one writer thread.
 pub fn write(
-    map: Arc<GridMap>,
+    loaded: &LoadedMap,
     params: &FleetParams,
     job: &DatasetJob,
     progress: bool,
 ) -> Result<Written> {
     std::fs::create_dir_all(&job.out).with_context(|| format!("creating {}", job.out.display()))?;
     let start = Instant::now();
-    let (h, w) = map.shape();
+    let (h, w) = loaded.map.shape();
     let truth = &params.world.ground_truth;
     let moving_truth = truth.dynamic || truth.peak_change > 0;
     let traj_shape = vec![job.episodes, job.steps, 2, h, w];
@@ -177,7 +175,7 @@ pub fn write(
     let gt_path = job.out.join(format!("gts_{name}.npy"));
     let mut traj = NpyWriter::create(&traj_path, Dtype::U8, &traj_shape)?;
     let mut gts = NpyWriter::create(&gt_path, Dtype::U8, &gt_shape)?;
-    Fleet::new(map.clone(), params, 0)?;
+    HeadlessBus::with_miopic(loaded.clone(), params, 0)?;
 
     let bar = if progress {
         ProgressBar::new(job.episodes as u64)
@@ -210,7 +208,7 @@ pub fn write(
         let batch: Result<Vec<_>> = (lo..hi)
             .into_par_iter()
             .map_init(
-                || Fleet::new(map.clone(), params, 0).map(|(f, _)| f),
+                || HeadlessBus::with_miopic(loaded.clone(), params, 0).map(|(f, _)| f),
                 |fleet, k| match fleet {
                     Ok(f) => episode_bytes(f, first + k as u64, job.steps, moving_truth),
                     Err(e) => Err(anyhow::anyhow!("{e:#}")),
@@ -251,7 +249,7 @@ pub fn write(
             source: &job.map_source,
             rows: h,
             cols: w,
-            water_cells: map.water_count(),
+            water_cells: loaded.map.water_count(),
         },
         trajectories: FileInfo {
             file: file_name(&traj_path),

@@ -9,9 +9,8 @@
 //! Metrics are per frame on water cells, then averaged over all frames; the per-step curve
 //! is the mean over episodes per step.
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, ensure, Context, Result};
@@ -19,17 +18,14 @@ use hetpatrol_estimator::vae::tch::{self, Device, Kind, Tensor};
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, VaeEstimator,
 };
-use hetpatrol_estimator::{
-    score, Estimator, EstimatorParams, GaussianProcess, KeepMeasured, Knn, Miopic, Symmetries,
-};
-use hetpatrol_grid::GridMap;
+use hetpatrol_estimator::{score, select, Estimator, EstimatorChoice, EstimatorParams, Symmetries};
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::{GridMap, LoadedMap, NoiseKind};
 use rayon::prelude::*;
 use serde::Serialize;
 use tracing::info;
 
-use crate::cli::FleetArgs;
-use crate::config::FleetParams;
-use crate::fleet::Fleet;
+use crate::cli::ScenarioArgs;
 use crate::train::{plot_lines, ScoreMean};
 
 /// The four tests of thesis §4.4.
@@ -60,7 +56,7 @@ impl TestKind {
 pub struct EvaluateArgs {
     /// Map, params file and overrides; `--noise` sets the baselines' fleet.
     #[command(flatten)]
-    pub fleet: FleetArgs,
+    pub fleet: ScenarioArgs,
     /// Which test.
     #[arg(long, value_enum, default_value = "static")]
     pub test: TestKind,
@@ -75,7 +71,7 @@ pub struct EvaluateArgs {
     pub models: String,
     /// Folder of the shipped models.
     #[arg(long, default_value = "models")]
-    pub models_dir: PathBuf,
+    pub models_dir: String,
     /// The GP refits its hyperparameters at every estimate (O(n³)): evaluate it on at most
     /// this many episodes…
     #[arg(long, default_value_t = 10)]
@@ -139,66 +135,52 @@ fn thesis(name: &str) -> Option<(f64, f64, f64)> {
 }
 
 /// The fleet of a model name (see the module docs).
-fn model_fleet(name: &str, base: &FleetParams, noise_flag: Option<&str>) -> FleetParams {
+fn model_fleet(name: &str, base: &FleetParams, noise_flag: Option<NoiseKind>) -> FleetParams {
     let mut p = base.clone();
     match name {
         "nodrone" => p = p.without_drones(),
         "nonoise" | "mean" => {
-            p.drone.noise = name.to_owned();
+            p.drone.noise = NoiseKind::parse(name).unwrap_or(NoiseKind::NoNoise);
             p.estimator.influence_drone_visited_map = false;
         }
         "fisheye" => {
-            p.drone.noise = "fisheye".into();
+            p.drone.noise = NoiseKind::FishEye;
             p.estimator.influence_drone_visited_map = true;
         }
         "miopic" | "knn" | "gp" => {
-            p.drone.noise = noise_flag.unwrap_or("nonoise").to_owned();
+            p.drone.noise = noise_flag.unwrap_or(NoiseKind::NoNoise);
         }
         _ => {}
     }
     p
 }
 
-/// The estimator of a model name, as the node runs it with `params`: wrapped in
-/// [`KeepMeasured`] when `estimator:keep_measured`, a VAE-UNet averaged over
-/// `estimator:symmetries`.
+/// The estimator of a model name, built exactly as the node builds it from `params` (the one
+/// place an estimator is made, [`select::build`]): a shipped model name is the shipped model
+/// of its fleet, wrapped in `KeepMeasured` with `estimator:keep_measured`, a VAE-UNet
+/// averaged over `estimator:symmetries` with `samples` prior samples.
 fn make_estimator(
     name: &str,
-    models_dir: &Path,
-    samples: i64,
-    params: &EstimatorParams,
+    a: &EvaluateArgs,
+    params: &FleetParams,
 ) -> Result<Box<dyn Estimator>> {
-    let est: Box<dyn Estimator> = match name {
-        "miopic" => return Ok(Box::new(Miopic)),
-        "knn" => Box::new(Knn::default()),
-        "gp" => Box::new(GaussianProcess::default()),
-        _ => {
-            let file = match name {
-                "nodrone" | "nonoise" | "fisheye" | "mean" => {
-                    models_dir.join(format!("{name}.safetensors"))
-                }
-                path => PathBuf::from(path),
-            };
-            let mut e = VaeEstimator::load(&file).with_context(|| {
-                format!("loading model `{name}` (try --models knn as a fallback)")
-            })?;
-            e.samples = samples;
-            e.symmetries = params.symmetries;
-            Box::new(e)
-        }
+    let mut p = params.estimator.clone();
+    p.models_dir.clone_from(&a.models_dir);
+    p.prior_samples = a.samples;
+    p.estimator = match name {
+        "nodrone" | "nonoise" | "fisheye" | "mean" => EstimatorChoice::Vae,
+        other => EstimatorChoice::parse(other)?,
     };
-    Ok(if params.keep_measured {
-        Box::new(KeepMeasured::new(est))
-    } else {
-        est
-    })
+    let (est, _) = select::build(&p, params.drones())
+        .with_context(|| format!("building model `{name}` (try --models knn as a fallback)"))?;
+    Ok(est)
 }
 
 /// Scores one model on `episodes` test episodes.
 #[allow(clippy::too_many_arguments)]
 fn evaluate_model(
     name: &str,
-    map: &Arc<GridMap>,
+    loaded: &LoadedMap,
     params: &FleetParams,
     a: &EvaluateArgs,
     episodes: usize,
@@ -206,15 +188,15 @@ fn evaluate_model(
     stride: usize,
 ) -> Result<ModelResult> {
     // Fail early, on the caller's thread, with the file name.
-    let setting = &params.estimator;
-    drop(make_estimator(name, &a.models_dir, a.samples, setting)?);
+    drop(make_estimator(name, a, params)?);
+    let map = &*loaded.map;
     let started = Instant::now();
     let per_episode = (0..episodes)
         .into_par_iter()
         .map(|k| -> Result<(ScoreMean, Vec<f64>, f64)> {
             let seed = a.seed + k as u64;
-            let mut est = make_estimator(name, &a.models_dir, a.samples, setting)?;
-            let (mut fleet, _) = Fleet::new(map.clone(), params, seed)?;
+            let mut est = make_estimator(name, a, params)?;
+            let (mut fleet, _) = HeadlessBus::with_miopic(loaded.clone(), params, seed)?;
             let mut acc = ScoreMean::default();
             let mut curve = vec![f64::NAN; steps];
             let mut secs = 0.0;
@@ -326,7 +308,8 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             gt.peak_change = 300;
         }
     }
-    let (map, source) = a.fleet.map(&base)?;
+    let loaded = a.fleet.map(&base)?;
+    let (map, source) = (&*loaded.map, loaded.description.clone());
     let names: Vec<String> = a
         .models
         .split(',')
@@ -336,13 +319,13 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
     ensure!(!names.is_empty(), "--models names no model");
     let mut results: Vec<(String, ModelResult)> = Vec::new();
     for name in &names {
-        let params = model_fleet(name, &base, a.fleet.noise.as_deref());
+        let params = model_fleet(name, &base, a.fleet.noise);
         let (eps, stride) = if name == "gp" {
             (episodes.min(a.gp_episodes.max(1)), a.gp_stride.max(1))
         } else {
             (episodes, 1)
         };
-        let r = evaluate_model(name, &map, &params, &a, eps, steps, stride)?;
+        let r = evaluate_model(name, &loaded, &params, &a, eps, steps, stride)?;
         results.push((name.clone(), r));
     }
     let mut out = std::io::stdout().lock();

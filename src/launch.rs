@@ -1,42 +1,62 @@
 //! `hetpatrol launch`: the whole fleet as ROS 2 nodes over real DDS.
 //!
-//! Starts `world_sim`, one `asv` per ASV (`/asv_k`), one `drone_camera` per drone
-//! (`/drone_k`), the `estimator` and the `coordinator` — in this process (one thread and one
-//! DDS participant per node) or, with `--processes`, one child process per node — plus a
-//! monitor node that prints progress (sim time, events, coverage, estimate error against the
-//! ground truth) and collects what the end-of-run PNG and metrics CSV show.
+//! Starts `world_sim`, the `estimator`, the `coordinator`, one `asv` per ASV (`/asv_k`) and
+//! one `drone_camera` per drone (`/drone_k`), in this process (one thread and one DDS
+//! participant per node) or, with `--processes`, one child process per node, plus the
+//! `fleet_monitor` node that prints progress and collects what the end-of-run PNG and
+//! metrics CSV show. The external vehicles of `world_sim` get their planner node too; the
+//! world does not simulate them.
+//!
+//! Losing a node other than the world never stops the others: the launcher reports it, and
+//! with `--respawn` starts it again (a vehicle's planner rejoins; the estimator and the
+//! coordinator pick up the vehicles' latched history). The run ends with the world's.
 //!
 //! Every participant is loopback-only unless `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` is set;
-//! the domain is `--domain`, else `ROS_DOMAIN_ID`, else 0. The run is lockstep (the world
-//! waits for every command and for the coordinator's metrics of each state), so for the same
-//! seed it reproduces `hetpatrol simulate`/`render` event for event, whatever the DDS latency.
-use std::io::Write;
+//! the domain is `--domain`, else `ROS_DOMAIN_ID`, else 0.
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitCode};
+use std::process::{Child, Command, ExitCode, Stdio};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Args;
-use futures::stream::{select_all, LocalBoxStream, StreamExt};
-use hetpatrol_coordinator::ros::Coordinator;
-use hetpatrol_estimator::Observations;
-use hetpatrol_grid::{Cell, GridMap};
-use hetpatrol_msgs::hetpatrol_msgs::{
-    FleetMetrics, WorldEvent, FLEET_METRICS_TOPIC, WORLD_EVENT_TOPIC,
-};
-use hetpatrol_msgs::std_msgs::{
-    Float32MultiArray, ASV_IDLENESS_TOPIC, GROUND_TRUTH_TOPIC, IMPORTANCE_ESTIMATE_TOPIC,
-    TOTAL_IDLENESS_TOPIC,
-};
-use hetpatrol_msgs::topics::{asv_id, drone_id};
+use hetpatrol_coordinator::CoordinatorNode;
+use hetpatrol_estimator::EstimatorNode;
+use hetpatrol_fleet::FleetParams;
+use hetpatrol_grid::LoadedMap;
+use hetpatrol_monitor::MonitorNode;
 use hetpatrol_params::ParamsFile;
-use hetpatrol_shell::{convert, qos, Discovery, NodeSetup, Rejects, Shutdown};
-use hetpatrol_world::ros::{WorldConfig, WorldRun};
+use hetpatrol_protocol::{AgentKind, Roster};
+use hetpatrol_shell::{Discovery, NodeSetup, Rejects, Shutdown};
+use hetpatrol_world::WorldNode;
 
-use crate::config::FleetParams;
 use crate::render::{render_png, Scene};
+
+/// A duration on the command line: seconds, or with a unit (`90s`, `30m`, `6h`).
+pub fn parse_duration(s: &str) -> Result<f64, String> {
+    let s = s.trim();
+    let (num, unit) = match s.char_indices().find(|(_, c)| c.is_ascii_alphabetic()) {
+        Some((i, _)) => (&s[..i], &s[i..]),
+        None => (s, "s"),
+    };
+    let factor = match unit {
+        "s" => 1.0,
+        "m" | "min" => 60.0,
+        "h" => 3600.0,
+        "d" => 86_400.0,
+        _ => return Err(format!("unknown unit {unit:?} in {s:?} (use s, m, h or d)")),
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("{s:?} is not a duration (e.g. 600, 90s, 30m, 6h)"))?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("{s:?} must be a positive duration"));
+    }
+    Ok(v * factor)
+}
 
 /// `hetpatrol launch`.
 #[derive(Args, Debug, Clone)]
@@ -46,15 +66,23 @@ pub struct LaunchArgs {
     /// One process per node instead of one thread per node.
     #[arg(long)]
     pub processes: bool,
-    /// Stop after the first event at or past this sim time (s; one second per ASV cell).
-    #[arg(long, default_value_t = 600.0)]
+    /// With --processes: start a node again when it dies (the world's end still ends the run).
+    #[arg(long)]
+    pub respawn: bool,
+    /// Sim time to run (seconds, or 90s, 30m, 6h): the run ends with the first event past it.
+    #[arg(long, default_value = "6h", value_parser = parse_duration)]
     pub duration: f64,
     /// Stop after this many events instead (whichever comes first).
     #[arg(long)]
     pub events: Option<u64>,
-    /// Real-time factor: sim seconds per wall second; 0 runs as fast as the fleet answers.
-    #[arg(long, default_value_t = 10.0)]
+    /// Real-time factor: sim seconds per wall second; 0 runs a lockstep fleet as fast as it
+    /// answers.
+    #[arg(long, default_value_t = 200.0)]
     pub rtf: f64,
+    /// Wall time: no sim time, no lockstep, every node asynchronous in real time (what a
+    /// fleet with real vehicles runs). --duration is then wall seconds.
+    #[arg(long)]
+    pub wall_time: bool,
     /// Fleet seed (`world_sim` `seed`).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -89,120 +117,220 @@ pub struct LaunchArgs {
 
 /// What the fleet's parameters say before any node starts.
 #[derive(Clone, Debug)]
-pub struct FleetPlan {
+pub struct LaunchPlan {
     /// The params file with every override applied (what each node reads).
     pub file: ParamsFile,
     /// The same, typed and checked.
     pub params: FleetParams,
     /// The map.
-    pub map: Arc<GridMap>,
+    pub loaded: LoadedMap,
+    /// The fleet.
+    pub roster: Roster,
 }
 
-impl FleetPlan {
-    /// Reads `path` (or the shipped defaults), applies `overrides` and the seed.
+impl LaunchPlan {
+    /// Reads `path` (or the shipped defaults) and applies `overrides`.
     ///
     /// # Errors
-    /// Unreadable files, unknown names, values out of range.
-    pub fn load(path: Option<&Path>, overrides: &[String], seed: Option<u64>) -> Result<FleetPlan> {
-        let mut file = crate::config::params_file(path, overrides)?;
-        if let Some(s) = seed {
-            file.set_override("world_sim", &format!("seed:={s}"))?;
-        }
-        let params = FleetParams::from_file(&file).context("fleet parameters")?;
-        if params.asv.planner != "random" || params.drone.planner != "random" {
-            bail!("only the `random` planners run live so far");
-        }
-        let map = convert::load_map(&params.world.map_file, params.world.cell_size_m)?;
-        Ok(FleetPlan { file, params, map })
+    /// Unreadable files, unknown names, values out of range, a map that does not load.
+    pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<LaunchPlan> {
+        let (params, file) = FleetParams::load(path, overrides).context("fleet parameters")?;
+        let loaded = params
+            .world
+            .map_source()
+            .load()
+            .context("loading the map")?;
+        let roster = params.roster()?;
+        Ok(LaunchPlan {
+            file,
+            params,
+            loaded,
+            roster,
+        })
     }
 
-    /// Number of ASVs and drones.
-    pub fn fleet_size(&self) -> (usize, usize) {
-        (
-            self.params.world.asv_starts.len(),
-            self.params.world.drone_starts.len(),
-        )
+    /// The plan of `hetpatrol launch` arguments: their params file, overrides, and the run's
+    /// length, pace, seed and time mode as overrides of `world_sim` (so children read the
+    /// same).
+    ///
+    /// # Errors
+    /// As [`LaunchPlan::load`].
+    pub fn of_args(a: &LaunchArgs) -> Result<LaunchPlan> {
+        LaunchPlan::load(a.params.as_deref(), &a.run_overrides())
     }
 
-    /// Every node of the fleet as `(namespace, node name)`: the hubs (world, estimator,
-    /// coordinator) first, then the vehicles, which talk only to hubs.
+    /// Every node as `(namespace, node name)`: the hubs (world, estimator, coordinator)
+    /// first, then a planner for every vehicle.
     pub fn nodes(&self) -> Vec<(String, &'static str)> {
-        let (a, d) = self.fleet_size();
         let mut v = vec![
             ("/".to_owned(), "world_sim"),
             ("/".to_owned(), "estimator"),
             ("/".to_owned(), "coordinator"),
         ];
-        v.extend((0..a).map(|k| (format!("/{}", asv_id(k)), "asv")));
-        v.extend((0..d).map(|k| (format!("/{}", drone_id(k)), "drone_camera")));
+        for a in self.roster.agents() {
+            v.push((
+                a.namespace(),
+                match a.kind {
+                    AgentKind::Asv => "asv",
+                    AgentKind::Drone => "drone_camera",
+                },
+            ));
+        }
         v
     }
 }
 
-/// What an in-process run returns: each core's final state.
+impl LaunchArgs {
+    /// The overrides every node of this launch gets: the user's, then the run's.
+    pub fn run_overrides(&self) -> Vec<String> {
+        let mut o = self.overrides.clone();
+        if let Some(e) = &self.estimator {
+            o.push(format!("estimator:estimator:={e}"));
+        }
+        if let Some(s) = self.seed {
+            o.push(format!("world_sim:seed:={s}"));
+        }
+        if self.wall_time {
+            o.push("use_sim_time:=false".to_owned());
+            o.push("lockstep:=false".to_owned());
+        } else {
+            o.push(format!("world_sim:real_time_factor:={}", self.rtf));
+        }
+        o.push(format!("world_sim:duration_s:={}", self.duration));
+        if let Some(e) = self.events {
+            o.push(format!("world_sim:max_events:={e}"));
+        }
+        o
+    }
+}
+
+/// What an in-process run returns: each hub's final state.
 pub struct LiveRun {
-    /// The world's event log and final state.
-    pub world: WorldRun,
-    /// The estimator's observations (their miopic map is the published estimate with
-    /// `estimator: miopic`).
-    pub observations: Observations,
-    /// The coordinator (idleness maps, metrics history).
-    pub coordinator: Coordinator,
+    /// The world as it ended.
+    pub world: WorldNode,
+    /// The estimator as it ended.
+    pub estimator: EstimatorNode,
+    /// The coordinator as it ended.
+    pub coordinator: CoordinatorNode,
+    /// What the monitor saw.
+    pub monitor: MonitorNode,
     /// Messages refused by any node.
     pub rejects: Rejects,
     /// Wall time from the first node's start to the world's end.
     pub seconds: f64,
 }
 
-enum Done {
-    World(Box<WorldRun>),
-    Estimator(Observations),
-    Coordinator(Box<Coordinator>),
+/// A node's thread, and what it ends with.
+pub type NodeThread<T> = JoinHandle<Result<T, hetpatrol_shell::Error>>;
+
+/// A node's thread's result.
+pub enum Finished {
+    /// The world.
+    World(Box<WorldNode>),
+    /// The estimator.
+    Estimator(Box<EstimatorNode>),
+    /// The coordinator.
+    Coordinator(Box<CoordinatorNode>),
+    /// A planner.
     Vehicle,
 }
 
-fn spawn_node(
-    setup: NodeSetup,
-    cfg: WorldConfig,
-) -> Result<JoinHandle<Result<Done, hetpatrol_shell::Error>>> {
-    let name = setup.name.clone();
-    let ns = setup.namespace.clone();
+/// Runs node `setup.name` on a thread of its own.
+///
+/// # Errors
+/// When the thread cannot be started.
+pub fn spawn_node(setup: NodeSetup) -> Result<NodeThread<Finished>> {
+    let what = format!("{} {}", setup.namespace, setup.name);
     std::thread::Builder::new()
-        .name(format!("{ns}/{name}"))
+        .name(what.clone())
         .spawn(move || {
-            let r = match setup.name.as_str() {
-                "world_sim" => {
-                    hetpatrol_world::ros::run(&setup, &cfg).map(|w| Done::World(Box::new(w)))
-                }
-                "estimator" => hetpatrol_estimator::ros::run(&setup).map(Done::Estimator),
-                "coordinator" => {
-                    hetpatrol_coordinator::ros::run(&setup).map(|c| Done::Coordinator(Box::new(c)))
-                }
-                "asv" => hetpatrol_asv::ros::run(&setup).map(|()| Done::Vehicle),
-                "drone_camera" => hetpatrol_drone::ros::run(&setup).map(|()| Done::Vehicle),
-                other => Err(hetpatrol_shell::Error::Args(format!("no node {other:?}"))),
-            };
-            if r.is_err() {
-                setup.shutdown.request();
+            let r = run_node(&setup);
+            if let Err(e) = &r {
+                tracing::error!("{} {}: {e}", setup.namespace, setup.name);
             }
             r
         })
-        .with_context(|| format!("starting {ns}/{name}"))
+        .with_context(|| format!("starting {what}"))
+}
+
+/// Runs one node on this thread.
+///
+/// # Errors
+/// The node's failure.
+pub fn run_node(setup: &NodeSetup) -> Result<Finished, hetpatrol_shell::Error> {
+    match setup.name.as_str() {
+        "world_sim" => hetpatrol_world::ros::run(setup).map(|w| Finished::World(Box::new(w))),
+        "estimator" => {
+            hetpatrol_estimator::ros::run(setup).map(|e| Finished::Estimator(Box::new(e)))
+        }
+        "coordinator" => {
+            hetpatrol_coordinator::ros::run(setup).map(|c| Finished::Coordinator(Box::new(c)))
+        }
+        "asv" => hetpatrol_asv::ros::run(setup).map(|()| Finished::Vehicle),
+        "drone_camera" => hetpatrol_drone::ros::run(setup).map(|()| Finished::Vehicle),
+        other => Err(hetpatrol_shell::Error::Args(format!("no node {other:?}"))),
+    }
+}
+
+/// Starts the monitor node on a thread; it shares what it saw through the returned handle.
+///
+/// # Errors
+/// When the node cannot be set up.
+pub fn spawn_monitor(
+    plan: &LaunchPlan,
+    discovery: Discovery,
+    shutdown: &Shutdown,
+    quiet: bool,
+) -> Result<(Arc<Mutex<MonitorNode>>, NodeThread<()>)> {
+    let seen = Arc::new(Mutex::new(MonitorNode::default()));
+    let setup = NodeSetup::new(
+        discovery,
+        plan.file.clone(),
+        "/",
+        "fleet_monitor",
+        shutdown.clone(),
+    )?;
+    let s = seen.clone();
+    let h = std::thread::Builder::new()
+        .name("/ fleet_monitor".into())
+        .spawn(move || hetpatrol_monitor::ros::run(&setup, &s, quiet))?;
+    Ok((seen, h))
+}
+
+/// Waits (up to `limit`) until the monitor has the metrics of the world's last state.
+fn await_final_metrics(
+    seen: &Mutex<MonitorNode>,
+    stamp: hetpatrol_protocol::Stamp,
+    limit: Duration,
+) {
+    let t0 = Instant::now();
+    while t0.elapsed() < limit {
+        let done = match seen.lock() {
+            Ok(m) => m.last().is_some_and(|l| l.stamp >= stamp),
+            Err(p) => p.into_inner().last().is_some_and(|l| l.stamp >= stamp),
+        };
+        if done {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 /// Runs the whole fleet in this process, one thread and one participant per node, until the
-/// world's end (or `shutdown`); returns every core's final state.
+/// world's end (or `shutdown`); returns every hub's final state. A node other than the world
+/// that fails is reported and the rest go on.
 ///
 /// # Errors
-/// Any node's failure (the others are stopped).
+/// The world's failure, or a fleet stopped before its end.
 pub fn run_in_process(
-    plan: &FleetPlan,
+    plan: &LaunchPlan,
     discovery: Discovery,
-    cfg: &WorldConfig,
     shutdown: &Shutdown,
+    quiet: bool,
 ) -> Result<LiveRun> {
     let rejects = Rejects::default();
     let start = Instant::now();
+    let (seen, monitor) = spawn_monitor(plan, discovery, shutdown, quiet)?;
     let mut handles = Vec::new();
     for (ns, name) in plan.nodes() {
         let mut setup = NodeSetup::new(discovery, plan.file.clone(), &ns, name, shutdown.clone())?;
@@ -213,251 +341,61 @@ pub fn run_in_process(
         if hub {
             setup.ready = Some(tx);
         }
-        handles.push((format!("{ns} {name}"), spawn_node(setup, cfg.clone())?));
+        handles.push((format!("{ns} {name}"), spawn_node(setup)?));
         if hub {
             let _ = rx.recv_timeout(Duration::from_secs(10));
         }
     }
-    let (mut world, mut observations, mut coordinator) = (None, None, None);
-    let mut first_error = None;
+    // The world is the first; its end is the fleet's.
+    let mut handles = handles.into_iter();
+    let (_, world_handle) = handles.next().ok_or_else(|| anyhow!("no world node"))?;
+    let world = world_handle.join();
+    let world = match world {
+        Ok(Ok(Finished::World(w))) => Some(w),
+        Ok(Ok(_)) => None,
+        Ok(Err(e)) => {
+            shutdown.request();
+            return Err(anyhow!(e).context("world_sim"));
+        }
+        Err(_) => {
+            shutdown.request();
+            bail!("world_sim panicked");
+        }
+    };
+    if let Some(w) = &world {
+        await_final_metrics(&seen, w.stamp(), Duration::from_secs(5));
+    }
+    shutdown.request();
+    let (mut estimator, mut coordinator) = (None, None);
     for (what, h) in handles {
         match h.join() {
-            Ok(Ok(Done::World(w))) => world = Some(*w),
-            Ok(Ok(Done::Estimator(o))) => observations = Some(o),
-            Ok(Ok(Done::Coordinator(c))) => coordinator = Some(*c),
-            Ok(Ok(Done::Vehicle)) => {}
-            Ok(Err(e)) => {
-                shutdown.request();
-                first_error.get_or_insert(anyhow!(e).context(what));
-            }
-            Err(_) => {
-                shutdown.request();
-                first_error.get_or_insert(anyhow!("{what} panicked"));
-            }
+            Ok(Ok(Finished::Estimator(e))) => estimator = Some(e),
+            Ok(Ok(Finished::Coordinator(c))) => coordinator = Some(c),
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => tracing::warn!("{what} had stopped: {e}"),
+            Err(_) => tracing::warn!("{what} panicked"),
         }
     }
-    if let Some(e) = first_error {
-        return Err(e);
+    match monitor.join() {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => tracing::warn!("the monitor stopped: {e}"),
+        Err(_) => tracing::warn!("the monitor panicked"),
     }
     let seconds = start.elapsed().as_secs_f64();
-    match (world, observations, coordinator) {
-        (Some(world), Some(observations), Some(coordinator)) => Ok(LiveRun {
-            world,
-            observations,
-            coordinator,
+    let monitor = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
+    match (world, estimator, coordinator) {
+        (Some(world), Some(estimator), Some(coordinator)) if world.done() => Ok(LiveRun {
+            world: *world,
+            estimator: *estimator,
+            coordinator: *coordinator,
+            monitor,
             rejects,
             seconds,
         }),
-        _ => bail!("the fleet stopped before its end (shutdown requested)"),
-    }
-}
-
-/// What the monitor node saw: progress, metrics over time, the latest maps, trails.
-#[derive(Default)]
-pub struct Seen {
-    /// Every metrics message, in arrival order.
-    pub metrics: Vec<FleetMetrics>,
-    /// The latest estimate.
-    pub estimate: Option<Vec<f32>>,
-    /// The latest ASV idleness.
-    pub asv_idleness: Option<Vec<f32>>,
-    /// The latest total idleness.
-    pub total_idleness: Option<Vec<f32>>,
-    /// The latest ground truth.
-    pub truth: Option<Vec<f32>>,
-    /// ASV trails from the world's states.
-    pub asv_trails: Vec<Vec<Cell>>,
-    /// Drone photo cells from the world's states.
-    pub drone_trails: Vec<Vec<Cell>>,
-    /// Whether the world said it is done.
-    pub done: bool,
-}
-
-enum MonitorInput {
-    Metrics(FleetMetrics),
-    Grid(u8, Float32MultiArray),
-    Event(WorldEvent),
-    Tick,
-}
-
-/// Runs a monitor node until the world's last state and its metrics (or `shutdown`),
-/// printing a progress line about once a second unless `quiet`.
-///
-/// # Errors
-/// DDS setup failures.
-pub fn monitor(
-    plan: &FleetPlan,
-    discovery: Discovery,
-    shutdown: &Shutdown,
-    quiet: bool,
-    seen: &Mutex<Seen>,
-) -> Result<()> {
-    let setup = NodeSetup::new(
-        discovery,
-        plan.file.clone(),
-        "/",
-        "launch_monitor",
-        shutdown.clone(),
-    )?;
-    let mut node = setup.node()?;
-    let metrics = node.subscription::<FleetMetrics>(FLEET_METRICS_TOPIC, qos::event())?;
-    let est = node.subscription::<Float32MultiArray>(IMPORTANCE_ESTIMATE_TOPIC, qos::map())?;
-    let ia = node.subscription::<Float32MultiArray>(ASV_IDLENESS_TOPIC, qos::map())?;
-    let it = node.subscription::<Float32MultiArray>(TOTAL_IDLENESS_TOPIC, qos::map())?;
-    let gt = node.subscription::<Float32MultiArray>(GROUND_TRUTH_TOPIC, qos::map())?;
-    let ev = node.subscription::<WorldEvent>(WORLD_EVENT_TOPIC, qos::map())?;
-    fn grid(
-        s: &hetpatrol_shell::ros2_client::Subscription<Float32MultiArray>,
-        k: u8,
-    ) -> LocalBoxStream<'_, MonitorInput> {
-        s.async_stream()
-            .filter_map(move |r| async move { r.ok().map(|(m, _)| MonitorInput::Grid(k, m)) })
-            .boxed_local()
-    }
-    let streams: Vec<LocalBoxStream<'_, MonitorInput>> = vec![
-        metrics
-            .async_stream()
-            .filter_map(|r| async move { r.ok().map(|(m, _)| MonitorInput::Metrics(m)) })
-            .boxed_local(),
-        ev.async_stream()
-            .filter_map(|r| async move { r.ok().map(|(m, _)| MonitorInput::Event(m)) })
-            .boxed_local(),
-        grid(&est, 0),
-        grid(&ia, 1),
-        grid(&it, 2),
-        grid(&gt, 3),
-        smol::Timer::interval(Duration::from_millis(100))
-            .map(|_| MonitorInput::Tick)
-            .boxed_local(),
-    ];
-    let mut inputs = select_all(streams);
-    let map = plan.map.clone();
-    let mut last_print = Instant::now();
-    let mut last_event_count = 0u64;
-    let mut final_stamp = None;
-    smol::block_on(async {
-        while let Some(input) = inputs.next().await {
-            let mut s = match seen.lock() {
-                Ok(s) => s,
-                Err(p) => p.into_inner(),
-            };
-            match input {
-                MonitorInput::Tick => {
-                    if shutdown.requested() {
-                        break;
-                    }
-                }
-                MonitorInput::Metrics(m) => {
-                    let stop = final_stamp == Some(m.header.stamp);
-                    if !quiet && (last_print.elapsed() >= Duration::from_secs(1) || stop) {
-                        last_print = Instant::now();
-                        let err = if m.estimate_rmse.is_nan() {
-                            String::new()
-                        } else {
-                            format!("  estimate RMSE {:.4}", m.estimate_rmse)
-                        };
-                        println!(
-                            "t = {:7.1} s  events {:5}  coverage {:5.1}%  total idleness {:.3}{err}",
-                            m.sim_time,
-                            last_event_count,
-                            100.0 * m.coverage,
-                            m.mean_total_idleness
-                        );
-                    }
-                    s.metrics.push(m);
-                    if stop {
-                        break;
-                    }
-                }
-                MonitorInput::Grid(k, g) => {
-                    if let Ok(f) = convert::field_from_array(&map, &g) {
-                        match k {
-                            0 => s.estimate = Some(f),
-                            1 => s.asv_idleness = Some(f),
-                            2 => s.total_idleness = Some(f),
-                            _ => s.truth = Some(f),
-                        }
-                    }
-                }
-                MonitorInput::Event(e) => {
-                    last_event_count = e.event_count;
-                    if s.asv_trails.len() != e.asvs() {
-                        s.asv_trails = (0..e.asvs())
-                            .map(|k| vec![Cell::new(e.asv_rows[k], e.asv_cols[k])])
-                            .collect();
-                        s.drone_trails = (0..e.drones())
-                            .map(|k| vec![Cell::new(e.drone_rows[k], e.drone_cols[k])])
-                            .collect();
-                    }
-                    if e.asv_moved && e.check().is_ok() {
-                        let mut i = 0;
-                        for k in 0..e.asvs() {
-                            for _ in 0..e.asv_samples[k] {
-                                let c = Cell::new(e.sample_rows[i], e.sample_cols[i]);
-                                s.asv_trails[k].push(c);
-                                i += 1;
-                            }
-                        }
-                    }
-                    for k in 0..e.drones().min(s.drone_trails.len()) {
-                        if e.drone_captured[k] {
-                            s.drone_trails[k].push(Cell::new(e.drone_rows[k], e.drone_cols[k]));
-                        }
-                    }
-                    if e.done {
-                        s.done = true;
-                        final_stamp = Some(e.header.stamp);
-                        if s.metrics
-                            .last()
-                            .is_some_and(|m| m.header.stamp == e.header.stamp)
-                        {
-                            break;
-                        }
-                    }
-                }
-            }
+        (Some(_), Some(_), Some(_)) => {
+            bail!("the fleet stopped before its end (shutdown requested)")
         }
-    });
-    Ok(())
-}
-
-/// Writes the metrics CSV.
-///
-/// # Errors
-/// When the file cannot be written.
-pub fn write_csv(path: &Path, metrics: &[FleetMetrics]) -> Result<()> {
-    let mut f = std::io::BufWriter::new(
-        std::fs::File::create(path).with_context(|| format!("creating {}", path.display()))?,
-    );
-    writeln!(
-        f,
-        "event_index,sim_time,coverage,mean_asv_idleness,mean_total_idleness,weighted_idleness,estimate_mse,estimate_rmse,estimate_w_rmse"
-    )?;
-    for m in metrics {
-        writeln!(
-            f,
-            "{},{},{},{},{},{},{},{},{}",
-            m.event_index,
-            m.sim_time,
-            m.coverage,
-            m.mean_asv_idleness,
-            m.mean_total_idleness,
-            m.weighted_idleness,
-            m.estimate_mse,
-            m.estimate_rmse,
-            m.estimate_w_rmse
-        )?;
-    }
-    f.flush()?;
-    Ok(())
-}
-
-fn world_config(a: &LaunchArgs) -> WorldConfig {
-    WorldConfig {
-        max_sim_time: Some(a.duration),
-        max_events: a.events,
-        rtf: a.rtf,
-        ..WorldConfig::default()
+        _ => bail!("a hub (world, estimator or coordinator) stopped before the end"),
     }
 }
 
@@ -472,81 +410,230 @@ fn discovery(a: &LaunchArgs) -> Result<Discovery> {
     Ok(d)
 }
 
+/// Ends the process's node loops when standard input closes: a child of `--processes` stops
+/// cleanly (its participant says goodbye) when the launcher drops its pipe.
+fn stop_on_stdin_close(shutdown: Shutdown) {
+    std::thread::spawn(move || {
+        let mut sink = [0u8; 64];
+        let mut stdin = std::io::stdin();
+        while matches!(stdin.read(&mut sink), Ok(n) if n > 0) {}
+        shutdown.request();
+    });
+}
+
 /// `hetpatrol launch`.
 ///
 /// # Errors
-/// Bad parameters, a node that fails, or outputs that cannot be written.
-pub fn run(mut a: LaunchArgs) -> Result<ExitCode> {
-    if let Some(e) = a.estimator.take() {
-        // An override like any other: `--processes` passes it on to the children as `-p`.
-        a.overrides.push(format!("estimator:estimator:={e}"));
-    }
-    if a.duration.is_nan() || a.duration <= 0.0 || a.rtf.is_nan() || a.rtf < 0.0 {
-        bail!("--duration must be > 0 and --rtf >= 0");
+/// Bad parameters, the world failing, or outputs that cannot be written.
+pub fn run(a: LaunchArgs) -> Result<ExitCode> {
+    if a.rtf.is_nan() || a.rtf < 0.0 {
+        bail!("--rtf must be >= 0");
     }
     hetpatrol_shell::quiet_dds_logs();
-    let plan = FleetPlan::load(a.params.as_deref(), &a.overrides, a.seed)?;
+    let plan = LaunchPlan::of_args(&a)?;
     let disco = discovery(&a)?;
     let shutdown = Shutdown::on_ctrl_c();
     if let Some(name) = &a.node {
+        stop_on_stdin_close(shutdown.clone());
         let setup = NodeSetup::new(disco, plan.file.clone(), &a.ns, name, shutdown)?;
-        let h = spawn_node(setup, world_config(&a))?;
-        return match h.join() {
-            Ok(Ok(_)) => Ok(ExitCode::SUCCESS),
-            Ok(Err(e)) => Err(anyhow!(e).context(format!("node {name}"))),
-            Err(_) => bail!("node {name} panicked"),
+        return match run_node(&setup) {
+            Ok(_) => Ok(ExitCode::SUCCESS),
+            Err(e) => Err(anyhow!(e).context(format!("node {} {name}", a.ns))),
         };
     }
-    let (n_asv, n_drone) = plan.fleet_size();
     tracing::info!(
-        "launching {n_asv} ASVs + {n_drone} drones ({}) on domain {} ({:?} discovery), {} s of sim time at rtf {}",
-        if a.processes { "one process per node" } else { "one thread per node" },
+        "launching {} ASVs + {} drones ({}) on domain {} ({:?} discovery), {} s of {} time{}",
+        plan.roster.asvs,
+        plan.roster.drones,
+        if a.processes {
+            "one process per node"
+        } else {
+            "one thread per node"
+        },
         disco.domain_id,
         disco.range,
         a.duration,
-        a.rtf
+        if a.wall_time { "wall" } else { "sim" },
+        if a.wall_time {
+            String::new()
+        } else {
+            format!(" at rtf {}", a.rtf)
+        }
     );
-    let seen = Arc::new(Mutex::new(Seen::default()));
-    let mon = {
-        let (plan, seen, sd, quiet) = (plan.clone(), seen.clone(), shutdown.clone(), a.quiet);
-        std::thread::spawn(move || monitor(&plan, disco, &sd, quiet, &seen))
-    };
     let t0 = Instant::now();
-    let exact = if a.processes {
-        run_processes(&a, &plan, &shutdown)?;
-        None
+    let (exact, seen) = if a.processes {
+        (None, run_processes(&a, &plan, disco, &shutdown)?)
     } else {
-        Some(run_in_process(&plan, disco, &world_config(&a), &shutdown)?)
+        let live = run_in_process(&plan, disco, &shutdown, a.quiet)?;
+        (Some((live.world, live.estimator)), live.monitor)
     };
     let wall = t0.elapsed().as_secs_f64();
-    // The monitor ends with the last metrics; give it a moment, then stop it.
-    let deadline = Instant::now() + Duration::from_secs(5);
-    while !mon.is_finished() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    if !mon.is_finished() {
-        shutdown.request();
-    }
-    match mon.join() {
-        Ok(r) => r?,
-        Err(_) => bail!("the monitor panicked"),
-    }
-    let seen = match Arc::try_unwrap(seen) {
-        Ok(m) => m.into_inner().unwrap_or_else(|p| p.into_inner()),
-        Err(_) => bail!("monitor state still shared"),
-    };
     write_outputs(&a, &plan, exact.as_ref(), &seen, wall)?;
     Ok(ExitCode::SUCCESS)
 }
 
+/// One supervised child.
+struct ChildNode {
+    what: String,
+    ns: String,
+    name: &'static str,
+    child: Option<Child>,
+    restarts: u32,
+    next_start: Option<Instant>,
+}
+
+fn start_child(a: &LaunchArgs, exe: &Path, ns: &str, name: &str) -> Result<Child> {
+    let mut cmd = Command::new(exe);
+    cmd.arg("launch");
+    if let Some(p) = &a.params {
+        cmd.arg(p);
+    }
+    cmd.args(["--node", name, "--ns", ns, "--duration"])
+        .arg(a.duration.to_string())
+        .arg("--rtf")
+        .arg(a.rtf.to_string());
+    if a.wall_time {
+        cmd.arg("--wall-time");
+    }
+    if let Some(e) = a.events {
+        cmd.arg("--events").arg(e.to_string());
+    }
+    if let Some(s) = a.seed {
+        cmd.arg("--seed").arg(s.to_string());
+    }
+    if let Some(d) = a.domain {
+        cmd.arg("--domain").arg(d.to_string());
+    }
+    if let Some(e) = &a.estimator {
+        cmd.arg("--estimator").arg(e);
+    }
+    for o in &a.overrides {
+        cmd.arg("-p").arg(o);
+    }
+    cmd.stdin(Stdio::piped());
+    cmd.spawn().with_context(|| format!("starting {ns} {name}"))
+}
+
+/// Runs one child process per node (the monitor in this process) until the world's child
+/// ends; supervises the others: a node that dies is reported and, with `--respawn`, started
+/// again after a second. Returns what the monitor saw.
+fn run_processes(
+    a: &LaunchArgs,
+    plan: &LaunchPlan,
+    disco: Discovery,
+    shutdown: &Shutdown,
+) -> Result<MonitorNode> {
+    let exe = std::env::current_exe().context("finding the hetpatrol executable")?;
+    let (seen, monitor) = spawn_monitor(plan, disco, shutdown, a.quiet)?;
+    let mut children: Vec<ChildNode> = Vec::new();
+    for (ns, name) in plan.nodes() {
+        let child = start_child(a, &exe, &ns, name)?;
+        println!("node {ns} {name} pid {}", child.id());
+        children.push(ChildNode {
+            what: format!("{ns} {name}"),
+            ns: ns.clone(),
+            name,
+            child: Some(child),
+            restarts: 0,
+            next_start: None,
+        });
+        if ns == "/" {
+            // Let each hub take a low participant slot (see `NodeSetup::node`).
+            std::thread::sleep(Duration::from_millis(300));
+        }
+    }
+    let mut world_ok = None;
+    while world_ok.is_none() {
+        if shutdown.requested() {
+            world_ok = Some(Err(anyhow!("interrupted")));
+            break;
+        }
+        for c in &mut children {
+            if let Some(ch) = &mut c.child {
+                match ch.try_wait() {
+                    Ok(Some(status)) => {
+                        c.child = None;
+                        if c.name == "world_sim" {
+                            world_ok = Some(if status.success() {
+                                Ok(())
+                            } else {
+                                Err(anyhow!("world_sim exited with {status}"))
+                            });
+                        } else {
+                            tracing::warn!(
+                                "{} stopped ({status}); the rest of the fleet goes on",
+                                c.what
+                            );
+                            if a.respawn {
+                                c.next_start = Some(Instant::now() + Duration::from_secs(1));
+                            }
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(e) => tracing::warn!("waiting for {}: {e}", c.what),
+                }
+            } else if c.next_start.is_some_and(|t| Instant::now() >= t) {
+                c.next_start = None;
+                match start_child(a, &exe, &c.ns, c.name) {
+                    Ok(ch) => {
+                        c.restarts += 1;
+                        println!(
+                            "node {} {} pid {} (restart {})",
+                            c.ns,
+                            c.name,
+                            ch.id(),
+                            c.restarts
+                        );
+                        c.child = Some(ch);
+                    }
+                    Err(e) => tracing::warn!("restarting {}: {e:#}", c.what),
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    if let Some(Ok(())) = &world_ok {
+        // The world's last stamp is the monitor's last metrics' (allow it to arrive).
+        let last = seen
+            .lock()
+            .map(|m| m.last().map(|l| l.stamp))
+            .unwrap_or(None);
+        if let Some(s) = last {
+            await_final_metrics(&seen, s, Duration::from_secs(2));
+        }
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    // Closing their stdin ends the children cleanly; kill what lingers.
+    for c in &mut children {
+        if let Some(ch) = &mut c.child {
+            drop(ch.stdin.take());
+        }
+    }
+    let deadline = Instant::now() + Duration::from_secs(5);
+    for c in &mut children {
+        if let Some(ch) = &mut c.child {
+            while Instant::now() < deadline && matches!(ch.try_wait(), Ok(None)) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            let _ = ch.kill();
+            let _ = ch.wait();
+        }
+    }
+    shutdown.request();
+    let _ = monitor.join();
+    let seen = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
+    world_ok.unwrap_or(Ok(()))?;
+    Ok(seen)
+}
+
 fn write_outputs(
     a: &LaunchArgs,
-    plan: &FleetPlan,
-    exact: Option<&LiveRun>,
-    seen: &Seen,
+    plan: &LaunchPlan,
+    exact: Option<&(WorldNode, EstimatorNode)>,
+    seen: &MonitorNode,
     wall: f64,
 ) -> Result<()> {
-    let map = &plan.map;
+    let map = &plan.loaded.map;
     let n = map.rows() * map.cols();
     let zeros = vec![0.0f32; n];
     let ones: Vec<f32> = map
@@ -554,90 +641,60 @@ fn write_outputs(
         .iter()
         .map(|&w| f32::from(u8::from(w)))
         .collect();
-    let (metrics, events, sim_time) = match exact {
-        Some(r) => (
-            r.coordinator.history.as_slice(),
-            r.world.events.len(),
-            r.world.world.time(),
+    std::fs::write(&a.csv, hetpatrol_monitor::csv(&seen.metrics))
+        .with_context(|| format!("writing {}", a.csv.display()))?;
+    let asv_trails = seen.trails.of_kind(AgentKind::Asv);
+    let drone_trails = seen.trails.of_kind(AgentKind::Drone);
+    // In one process the estimator's own inputs are at hand; across processes the monitor
+    // only has the trails, which give the cells the vehicles stood on.
+    let mut visited = hetpatrol_grid::VisitedMask::new(map, None);
+    if exact.is_none() {
+        for t in &asv_trails {
+            for &c in t.iter().skip(1) {
+                visited.mark_sample(map, c);
+            }
+        }
+        for t in &drone_trails {
+            for &c in t.iter().skip(1) {
+                visited.mark_snapshot(map, c);
+            }
+        }
+    }
+    let (truth, miopic, visited) = match exact {
+        Some((w, e)) => (
+            w.truth(),
+            Some(e.observations().miopic()),
+            e.observations().visited().as_slice(),
         ),
         None => (
-            seen.metrics.as_slice(),
-            seen.metrics.len().saturating_sub(1),
-            seen.metrics.last().map_or(0.0, |m| m.sim_time),
+            seen.truth.as_deref().unwrap_or(&zeros),
+            None,
+            visited.as_slice(),
         ),
     };
-    write_csv(&a.csv, metrics)?;
-    let mut asv_trails = seen.asv_trails.clone();
-    let mut drone_trails = seen.drone_trails.clone();
-    let visited_from_trails;
-    type Fields<'a> = (
-        &'a [f32],
-        Option<&'a [f32]>,
-        &'a [f32],
-        &'a [f32],
-        &'a [bool],
-    );
-    let (truth, miopic, ia, it, visited): Fields<'_> = match exact {
-        Some(r) => {
-            let w = &r.world;
-            asv_trails = trails_from_events(&w.events);
-            drone_trails = drone_trails_from_events(&w.events, &plan.params);
-            (
-                w.world.truth().values(),
-                Some(r.observations.miopic()),
-                r.coordinator.idleness().asv(),
-                r.coordinator.idleness().total(),
-                r.observations.visited().as_slice(),
-            )
-        }
-        None => {
-            let mut mask = hetpatrol_grid::VisitedMask::new(map, None);
-            for t in &asv_trails {
-                for &c in t.iter().skip(1) {
-                    mask.mark_sample(map, c);
-                }
-            }
-            for t in &drone_trails {
-                for &c in t.iter().skip(1) {
-                    mask.mark_snapshot(map, c);
-                }
-            }
-            visited_from_trails = mask;
-            (
-                seen.truth.as_deref().unwrap_or(&zeros),
-                None,
-                seen.asv_idleness.as_deref().unwrap_or(&ones),
-                seen.total_idleness.as_deref().unwrap_or(&ones),
-                visited_from_trails.as_slice(),
-            )
-        }
-    };
-    let last = metrics.last();
+    let last = seen.last();
+    let events = last.map_or(0, |m| m.event_index);
+    let sim_time = last.map_or(0.0, |m| m.sim_time_s);
     let scene = Scene {
         map,
         title: format!(
-            "live (DDS) · seed {} · {events} events · t = {sim_time:.1} · noise {} · coverage {:.1}% · estimate RMSE {:.4}",
+            "live (DDS) · seed {} · {events} events · t = {sim_time:.0} s · {} · coverage {:.1}% · estimate RMSE {:.4}",
             plan.params.world.seed,
-            plan.params.drone.noise,
+            plan.params.model_name(),
             100.0 * last.map_or(0.0, |m| m.coverage),
-            last.map_or(f32::NAN, |m| m.estimate_rmse),
+            last.map_or(f64::NAN, |m| m.estimate_rmse),
         ),
         truth,
         asv_trails: &asv_trails,
         drone_trails: &drone_trails,
-        asv_idleness: ia,
-        total_idleness: it,
+        asv_idleness: seen.asv_idleness.as_deref().unwrap_or(&ones),
+        total_idleness: seen.total_idleness.as_deref().unwrap_or(&ones),
         miopic,
         visited,
         camera_side: plan.params.world.influence_side,
         estimate: seen.estimate.as_deref(),
     };
     render_png(&scene, &a.png)?;
-    if let Some(r) = exact {
-        if r.rejects.total() > 0 {
-            tracing::warn!("refused messages: {:?}", r.rejects.counts());
-        }
-    }
     println!(
         "{events} events, sim time {sim_time:.1} s in {wall:.1} s wall ({:.0} events/s); wrote {} and {}",
         events as f64 / wall.max(1e-9),
@@ -647,104 +704,19 @@ fn write_outputs(
     Ok(())
 }
 
-/// ASV trails (start cell, then every sampled cell) from the world's event log.
-pub fn trails_from_events(events: &[hetpatrol_world::ros::EventRecord]) -> Vec<Vec<Cell>> {
-    let Some(first) = events.first() else {
-        return Vec::new();
-    };
-    let mut trails: Vec<Vec<Cell>> = first.asv_starts.iter().map(|&c| vec![c]).collect();
-    for e in events.iter().filter(|e| e.asv_moved) {
-        for (t, s) in trails.iter_mut().zip(&e.samples) {
-            t.extend(s.iter().map(|s| s.cell));
-        }
-    }
-    trails
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-/// Drone trails (start, then every photo cell) from the world's event log.
-pub fn drone_trails_from_events(
-    events: &[hetpatrol_world::ros::EventRecord],
-    params: &FleetParams,
-) -> Vec<Vec<Cell>> {
-    let mut trails: Vec<Vec<Cell>> = params
-        .world
-        .drone_starts
-        .iter()
-        .map(|c| vec![Cell::new(c[0], c[1])])
-        .collect();
-    for e in events {
-        for (k, &cap) in e.captured.iter().enumerate() {
-            if cap {
-                if let Some(t) = trails.get_mut(k) {
-                    t.push(e.drones[k]);
-                }
-            }
+    #[test]
+    fn durations_take_units() {
+        assert_eq!(parse_duration("600"), Ok(600.0));
+        assert_eq!(parse_duration("90s"), Ok(90.0));
+        assert_eq!(parse_duration("30m"), Ok(1800.0));
+        assert_eq!(parse_duration("6h"), Ok(21_600.0));
+        assert_eq!(parse_duration("1.5h"), Ok(5400.0));
+        for bad in ["", "h", "-1", "0", "5 fortnights", "nan"] {
+            assert!(parse_duration(bad).is_err(), "{bad}");
         }
     }
-    trails
-}
-
-fn run_processes(a: &LaunchArgs, plan: &FleetPlan, shutdown: &Shutdown) -> Result<()> {
-    let exe = std::env::current_exe().context("finding the hetpatrol executable")?;
-    let mut children: Vec<(String, Child)> = Vec::new();
-    for (ns, name) in plan.nodes() {
-        let mut cmd = Command::new(&exe);
-        cmd.arg("launch");
-        if let Some(p) = &a.params {
-            cmd.arg(p);
-        }
-        cmd.args(["--node", name, "--ns", &ns, "--duration"])
-            .arg(a.duration.to_string())
-            .arg("--rtf")
-            .arg(a.rtf.to_string());
-        if let Some(e) = a.events {
-            cmd.arg("--events").arg(e.to_string());
-        }
-        if let Some(s) = a.seed {
-            cmd.arg("--seed").arg(s.to_string());
-        }
-        if let Some(d) = a.domain {
-            cmd.arg("--domain").arg(d.to_string());
-        }
-        for o in &a.overrides {
-            cmd.arg("-p").arg(o);
-        }
-        let child = cmd
-            .spawn()
-            .with_context(|| format!("starting {ns} {name}"))?;
-        children.push((format!("{ns} {name}"), child));
-        if ns == "/" {
-            // Let each hub take a low participant slot (see `NodeSetup::node`).
-            std::thread::sleep(Duration::from_millis(300));
-        }
-    }
-    let mut failed = Vec::new();
-    loop {
-        let mut running = 0;
-        for (what, c) in &mut children {
-            match c.try_wait() {
-                Ok(Some(status)) if !status.success() => {
-                    if !failed.contains(what) {
-                        failed.push(what.clone());
-                    }
-                }
-                Ok(Some(_)) => {}
-                Ok(None) => running += 1,
-                Err(e) => bail!("waiting for {what}: {e}"),
-            }
-        }
-        if running == 0 {
-            break;
-        }
-        if !failed.is_empty() || shutdown.requested() {
-            for (_, c) in &mut children {
-                let _ = c.kill();
-            }
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    if !failed.is_empty() {
-        bail!("nodes failed: {}", failed.join(", "));
-    }
-    Ok(())
 }

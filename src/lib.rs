@@ -1,19 +1,17 @@
 //! hetpatrol: water-quality monitoring by a heterogeneous fleet of ASVs and drones.
 //!
-//! This crate composes the node cores (`hetpatrol-world`, `-asv`, `-drone`, `-coordinator`,
-//! `-estimator`) into the headless fleet ([`fleet::Fleet`]) that drives simulation,
-//! datasets and renders, and holds the glue of the `hetpatrol` command line.
+//! This crate is the `hetpatrol` command line: glue between the node crates (`nodes/`), the
+//! headless bus and fleet parameters (`hetpatrol-fleet`), and the tools around them:
+//! simulation statistics, NPY datasets, PNG renders, benchmarks, training and evaluation of
+//! the estimator, and the launcher of the live fleet over DDS.
 //!
 //! ```
-//! use std::sync::Arc;
-//! use hetpatrol::{config::FleetParams, fleet::Fleet};
+//! use hetpatrol_fleet::{FleetParams, HeadlessBus};
 //! let params = FleetParams::defaults()?;
-//! let map = Arc::new(hetpatrol_grid::default_lake().clone());
-//! let (mut fleet, _notes) = Fleet::new(map, &params, 7)?;
-//! for _ in 0..10 {
-//!     fleet.step()?;
-//! }
-//! assert!(fleet.observations().visited().count() > 0);
+//! let loaded = params.world.map_source().load()?;
+//! let (mut fleet, _notes) = HeadlessBus::with_miopic(loaded, &params, 7)?;
+//! let stats = hetpatrol::simulate::run_episode(&mut fleet, 7, 20, |_, _| {})?;
+//! assert_eq!(stats.coverage.len(), 20);
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 #![warn(missing_docs)]
@@ -22,11 +20,9 @@
 pub mod adam;
 pub mod bench;
 pub mod cli;
-pub mod config;
 pub mod dataset;
 #[cfg(feature = "vae")]
 pub mod evaluate;
-pub mod fleet;
 pub mod launch;
 pub mod npy;
 pub mod render;

@@ -1,14 +1,11 @@
 //! Episodes of the headless fleet and the statistics `hetpatrol simulate` reports.
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::Result;
-use hetpatrol_grid::GridMap;
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::LoadedMap;
 use rayon::prelude::*;
 use serde::Serialize;
-
-use crate::config::FleetParams;
-use crate::fleet::Fleet;
 
 /// What to run.
 #[derive(Clone, Debug)]
@@ -48,7 +45,7 @@ pub struct EpisodeStats {
     pub asv_reward_mean: f64,
     /// Mean drone reward per photo (eq. 9).
     pub drone_reward_mean: f64,
-    /// Sim time at the end.
+    /// Sim time at the end, seconds.
     pub sim_time: f64,
     /// Wall time of the episode's events, seconds (simulation only).
     pub seconds: f64,
@@ -56,10 +53,10 @@ pub struct EpisodeStats {
 
 /// Runs one episode on `fleet`, calling `frame(fleet, t)` after each event `t`.
 pub fn run_episode(
-    fleet: &mut Fleet,
+    fleet: &mut HeadlessBus,
     seed: u64,
     steps: usize,
-    mut frame: impl FnMut(&Fleet, usize),
+    mut frame: impl FnMut(&HeadlessBus, usize),
 ) -> Result<EpisodeStats> {
     fleet.reset(seed);
     let water = fleet.map().water_mask().to_vec();
@@ -90,7 +87,7 @@ pub fn run_episode(
     };
     let (mut asv_reward, mut asv_n, mut drone_reward, mut drone_n) = (0.0, 0usize, 0.0, 0usize);
     let start = Instant::now();
-    let map = fleet.map().clone();
+    let map = fleet.loaded().map.clone();
     for t in 0..steps {
         let ev = fleet.step()?;
         let asv_moved = ev.asv_moved;
@@ -119,22 +116,22 @@ pub fn run_episode(
     stats.weighted_idleness_final = m.weighted_idleness;
     stats.asv_reward_mean = asv_reward / asv_n.max(1) as f64;
     stats.drone_reward_mean = drone_reward / drone_n.max(1) as f64;
-    stats.sim_time = fleet.world().time();
+    stats.sim_time = fleet.world().time() * fleet.params().kinematics().unit_s();
     Ok(stats)
 }
 
 /// Runs `job` over all rayon threads, one fleet per thread; results are in seed order.
 pub fn run(
-    map: Arc<GridMap>,
+    loaded: &LoadedMap,
     params: &FleetParams,
     job: &SimulateJob,
 ) -> Result<Vec<EpisodeStats>> {
     // Build once up front so configuration errors surface before the pool starts.
-    Fleet::new(map.clone(), params, job.seed)?;
+    HeadlessBus::new(loaded.clone(), params, job.seed)?;
     (0..job.episodes as u64)
         .into_par_iter()
         .map_init(
-            || Fleet::new(map.clone(), params, job.seed).map(|(f, _)| f),
+            || HeadlessBus::new(loaded.clone(), params, job.seed).map(|(f, _)| f),
             |fleet, k| match fleet {
                 Ok(f) => run_episode(f, job.seed + k, job.steps, |_, _| {}),
                 Err(e) => Err(anyhow::anyhow!("{e:#}")),
@@ -182,7 +179,7 @@ pub struct Summary {
     pub asv_reward_mean: f64,
     /// Mean drone reward per photo.
     pub drone_reward_mean: f64,
-    /// Mean sim time at the end.
+    /// Mean sim time at the end, seconds.
     pub sim_time_mean: f64,
 }
 

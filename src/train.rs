@@ -28,10 +28,10 @@ use serde::{Deserialize, Serialize};
 use tracing::{info, warn};
 
 use crate::adam::Adam;
-use crate::cli::FleetArgs;
-use crate::config::FleetParams;
-use crate::fleet::Fleet;
+use crate::cli::ScenarioArgs;
 use crate::npy::{read_info, Dtype};
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::LoadedMap;
 
 /// Frames of an episode are drawn from events 0..=320 (321 frames, SYSTEM.md §8).
 pub const EPISODE_FRAMES: usize = 321;
@@ -46,7 +46,7 @@ pub const VALIDATION_SEED0: u64 = 20_000;
 pub struct TrainArgs {
     /// The fleet: `--noise nonoise|fisheye|mean`, or `--no-drones`; `--drone-visited-square`.
     #[command(flatten)]
-    pub fleet: FleetArgs,
+    pub fleet: ScenarioArgs,
     /// Lake shapes for generated data: `embedded`, `random`, or both (ignored with --map,
     /// which trains on that map only).
     #[arg(long, default_value = "embedded,random")]
@@ -273,7 +273,8 @@ fn episode_frames(
     seed: u64,
     steps: &[usize],
 ) -> Result<Vec<Frame>> {
-    let (mut fleet, _) = Fleet::new(map, params, seed)?;
+    let loaded = LoadedMap::from_map(map, params.world.cell_size_m, "training lake")?;
+    let (mut fleet, _) = HeadlessBus::with_miopic(loaded, params, seed)?;
     let mut out = Vec::with_capacity(steps.len());
     let last = steps.iter().copied().max().unwrap_or(0);
     let mut next = 0;
@@ -454,15 +455,6 @@ impl NpyFrames {
             obs: raw.iter().map(|&b| f32::from(b) / 255.0).collect(),
             truth: graw.iter().map(|&b| f32::from(b) / 255.0).collect(),
         })
-    }
-}
-
-/// The model name of a fleet: `nodrone`, `nonoise`, `fisheye`, `mean`.
-pub fn fleet_model_name(params: &FleetParams) -> String {
-    if params.world.drone_starts.is_empty() {
-        "nodrone".to_owned()
-    } else {
-        params.drone.noise.clone()
     }
 }
 
@@ -721,14 +713,14 @@ struct Card<'a> {
     architecture: String,
     scale: i64,
     trainable_parameters: i64,
-    fleet: FleetInfo,
+    fleet: CardFleet,
     training: TrainingInfo<'a>,
     validation: ValidationInfo,
     notes: Vec<String>,
 }
 
 #[derive(Serialize)]
-struct FleetInfo {
+struct CardFleet {
     asvs: usize,
     drones: usize,
     noise: String,
@@ -782,8 +774,12 @@ fn cpu_model() -> String {
 pub fn run(a: TrainArgs) -> Result<()> {
     tch::set_num_threads(a.torch_threads.max(1));
     let params = a.fleet.params()?;
-    let (map, map_source) = a.fleet.map(&params)?;
-    let name = a.name.clone().unwrap_or_else(|| fleet_model_name(&params));
+    let loaded = a.fleet.map(&params)?;
+    let (map, map_source) = (loaded.map.clone(), loaded.description.clone());
+    let name = a
+        .name
+        .clone()
+        .unwrap_or_else(|| params.model_name().to_owned());
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     ensure!(
         a.batch > 0 && a.frames_per_episode > 0,
@@ -1143,10 +1139,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ),
         scale: state.scale,
         trainable_parameters: params_count,
-        fleet: FleetInfo {
+        fleet: CardFleet {
             asvs: params.world.asv_starts.len(),
             drones: params.world.drone_starts.len(),
-            noise: params.drone.noise.clone(),
+            noise: params.drone.noise.name().to_owned(),
             influence_drone_visited_map: params.estimator.influence_drone_visited_map,
             miopic_mode: format!("{:?}", params.estimator.mode).to_lowercase(),
         },

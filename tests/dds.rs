@@ -1,71 +1,55 @@
 //! The fleet over real DDS, in this process: one participant per node, loopback only, a
 //! domain id of its own per test.
 //!
-//! The key test replays a headless episode through the node shells and checks that every
-//! event, the final miopic map, the visited mask and both idleness maps are identical: one
-//! implementation, two transports. The others start nodes in different orders and late,
-//! check the latched topics late joiners get, and feed malformed messages to the estimator.
+//! The key tests run a lockstep fleet over DDS and the headless bus on the same seed and check
+//! that they agree bit for bit: vehicle positions, the estimator's inputs and estimate, both
+//! idleness maps, the rewards, every metrics report the monitor saw and every trail. One
+//! implementation of each behaviour, two transports. The others start the nodes in every order,
+//! feed bad messages to a running fleet, and check the latched topics a late joiner gets.
 // A failed unwrap is the test's failure report.
 #![allow(clippy::unwrap_used)]
-use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use hetpatrol::config::FleetParams;
-use hetpatrol::fleet::Fleet;
-use hetpatrol::launch::{run_in_process, FleetPlan};
-use hetpatrol_grid::{Cell, GridMap};
+use hetpatrol::launch::{run_in_process, spawn_node, Finished, LaunchPlan, LiveRun};
+use hetpatrol_coordinator::MetricsReport;
+use hetpatrol_fleet::HeadlessBus;
+use hetpatrol_grid::Cell;
 use hetpatrol_msgs::builtin_interfaces::Time;
-use hetpatrol_msgs::geometry_msgs::Point;
-use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, WaterSample};
-use hetpatrol_msgs::nav_msgs::OccupancyGrid;
-use hetpatrol_msgs::std_msgs::{Float32MultiArray, Header};
-use hetpatrol_shell::ros2_client::Subscription;
-use hetpatrol_shell::{convert, qos, Discovery, NodeSetup, RosNode, Shutdown};
-use hetpatrol_world::ros::WorldConfig;
+use hetpatrol_msgs::geometry_msgs::{Point, PoseStamped};
+use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, LockstepTick, WaterSample};
+use hetpatrol_msgs::std_msgs::Header;
+use hetpatrol_msgs::topics;
+use hetpatrol_protocol::Stamp;
+use hetpatrol_shell::{convert, Discovery, In, NodeSetup, RosNode, Shutdown};
 
-/// Domain ids for this binary's DDS tests: 120, 121, … (one per test; all below 232).
+/// Domain ids for this binary's DDS tests: 120, 121, … (one per test; all below 140, where
+/// the interop tests start).
 fn domain() -> Discovery {
     static NEXT: AtomicU16 = AtomicU16::new(120);
     Discovery::localhost(NEXT.fetch_add(1, Ordering::SeqCst))
 }
 
-/// The fleet with `overrides`; the estimator is the miopic map (as in the headless fleet)
-/// unless an override names another.
-fn plan(overrides: &[&str], seed: u64) -> FleetPlan {
-    let o: Vec<String> = std::iter::once("estimator:estimator:=miopic")
-        .chain(overrides.iter().copied())
-        .map(str::to_owned)
+/// A lockstep fleet of `events` events as fast as it answers, with `overrides`; the estimator
+/// is the miopic map unless an override names another.
+fn plan(overrides: &[&str], seed: u64, events: u64) -> LaunchPlan {
+    let o: Vec<String> = ["estimator:estimator:=miopic".to_owned()]
+        .into_iter()
+        .chain(overrides.iter().map(|s| (*s).to_owned()))
+        .chain([
+            format!("world_sim:seed:={seed}"),
+            format!("world_sim:max_events:={events}"),
+            "world_sim:real_time_factor:=0".to_owned(),
+        ])
         .collect();
-    FleetPlan::load(None, &o, Some(seed)).expect("valid plan")
-}
-
-/// Polls `sub` until a message arrives, or panics after `secs` naming `what`.
-fn wait_for<T: 'static + serde::de::DeserializeOwned>(
-    sub: &Subscription<T>,
-    what: &str,
-    secs: u64,
-) -> T {
-    let t0 = Instant::now();
-    loop {
-        match sub.take() {
-            Ok(Some((m, _))) => return m,
-            Ok(None) => {}
-            Err(e) => panic!("{what}: {e}"),
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(secs),
-            "{what} never arrived within {secs} s"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    LaunchPlan::load(None, &o).expect("valid plan")
 }
 
 /// Runs `f` with a shutdown that a watchdog requests after `limit`; says whether it had to.
 /// A lockstep that stalls then fails its test, with the nodes' warnings (the world says what
-/// it waits for after 10 s) in the test's output, instead of hanging the suite.
+/// it waits for) in the test's output, instead of hanging the suite.
 fn with_watchdog<T>(limit: Duration, f: impl FnOnce(&Shutdown) -> T) -> (T, bool) {
-    use std::sync::atomic::AtomicBool;
     let _ = tracing_subscriber::fmt()
         .with_test_writer()
         .with_env_filter("warn")
@@ -83,7 +67,7 @@ fn with_watchdog<T>(limit: Duration, f: impl FnOnce(&Shutdown) -> T) -> (T, bool
                     shutdown.request();
                     return;
                 }
-                std::thread::sleep(Duration::from_millis(100));
+                std::thread::sleep(Duration::from_millis(50));
             }
         })
     };
@@ -93,86 +77,128 @@ fn with_watchdog<T>(limit: Duration, f: impl FnOnce(&Shutdown) -> T) -> (T, bool
     (out, fired.load(Ordering::SeqCst))
 }
 
-fn headless(params: &FleetParams, seed: u64, steps: usize) -> (Fleet, Vec<hetpatrol_world::Event>) {
-    let map = Arc::new(hetpatrol_grid::default_lake().clone());
-    let (mut fleet, _) = Fleet::new(map, params, seed).expect("fleet");
-    let mut events = Vec::new();
-    for _ in 0..steps {
-        events.push(fleet.step().expect("step").clone());
+/// The headless bus of `plan` after `events` steps, and the coordinator's metrics after each
+/// (index `k - 1` holds the state after event `k`).
+fn headless(plan: &LaunchPlan, events: u64) -> (HeadlessBus, Vec<MetricsReport>) {
+    let (mut bus, _) =
+        HeadlessBus::new(plan.loaded.clone(), &plan.params, plan.params.world.seed).unwrap();
+    let mut metrics = Vec::new();
+    for _ in 0..events {
+        bus.step().unwrap();
+        metrics.push(bus.coordinator_metrics());
     }
-    (fleet, events)
+    (bus, metrics)
 }
 
-fn check_identical(overrides: &[&str], seed: u64, steps: u64) {
-    let plan = plan(overrides, seed);
-    let cfg = WorldConfig {
-        max_events: Some(steps),
-        ..WorldConfig::default()
-    };
-    let (live, stalled) = with_watchdog(Duration::from_secs(180), |shutdown| {
-        run_in_process(&plan, domain(), &cfg, shutdown)
+/// The metrics as they travel in `hetpatrol_msgs/FleetMetrics` (f32 fields), as bits.
+fn on_the_wire(m: &MetricsReport) -> Vec<u64> {
+    let f = |x: f64| u64::from((x as f32).to_bits());
+    vec![
+        m.event_index,
+        m.stamp.nanos() as u64,
+        m.sim_time_s.to_bits(),
+        f(m.coverage),
+        f(m.mean_asv_idleness),
+        f(m.mean_total_idleness),
+        f(m.weighted_idleness),
+        f(m.estimate_mse),
+        f(m.estimate_rmse),
+        f(m.estimate_w_rmse),
+        u64::from(m.asvs_online),
+        u64::from(m.drones_online),
+    ]
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Runs `plan` live in this process under a watchdog.
+fn live(plan: &LaunchPlan, limit_s: u64) -> LiveRun {
+    let (run, stalled) = with_watchdog(Duration::from_secs(limit_s), |shutdown| {
+        run_in_process(plan, domain(), shutdown, true)
     });
-    let live = live.expect("live run");
     assert!(
         !stalled,
-        "the lockstep stalled after {} of {steps} events (warnings above say who waited)",
-        live.world.events.len()
+        "the lockstep stalled (the warnings above say who waited)"
     );
-    let mut params = plan.params.clone();
-    params.world.seed = seed;
-    let (fleet, events) = headless(&params, seed, steps as usize);
-    assert_eq!(live.world.events.len(), events.len());
-    for (t, (l, h)) in live.world.events.iter().zip(&events).enumerate() {
-        assert_eq!(l.index, h.index, "event {t}");
-        assert_eq!(l.time.to_bits(), h.time.to_bits(), "event {t}: time");
-        assert_eq!(l.asv_moved, h.asv_moved, "event {t}");
-        let captured: Vec<bool> = h.drones.iter().map(|d| d.captured).collect();
-        assert_eq!(l.captured, captured, "event {t}: captures");
-        if h.asv_moved {
-            let ends: Vec<Cell> = h.asvs.iter().map(|r| r.motion.end).collect();
-            assert_eq!(l.asvs, ends, "event {t}: ASV cells");
-            let samples: Vec<_> = h.asvs.iter().map(|r| r.samples.clone()).collect();
-            assert_eq!(l.samples, samples, "event {t}: samples");
-        }
-        for (k, d) in h.drones.iter().enumerate() {
-            if d.captured {
-                assert_eq!(l.drones[k], d.cell, "event {t}: drone {k}");
-            }
-        }
-    }
-    assert_eq!(live.world.world.asvs(), fleet.world().asvs());
-    assert_eq!(live.world.world.drones(), fleet.world().drones());
+    run.expect("live run")
+}
+
+/// Asserts that a live run and the headless bus of the same plan agree bit for bit.
+fn assert_identical(live: &LiveRun, bus: &HeadlessBus, metrics: &[MetricsReport], events: u64) {
+    let w = &live.world;
+    assert_eq!(w.world().events(), events, "events run");
+    assert_eq!(w.stamp(), bus.world_node().stamp(), "the last state's time");
+    assert_eq!(w.world().asvs(), bus.world().asvs(), "ASV cells");
+    assert_eq!(w.world().drones(), bus.world().drones(), "drone cells");
     assert_eq!(
-        live.observations.miopic(),
-        fleet.observations().miopic(),
-        "final miopic map"
+        bits(w.truth()),
+        bits(bus.world_node().truth()),
+        "ground truth"
     );
+    let (lo, ho) = (live.estimator.observations(), bus.observations());
+    assert_eq!(bits(lo.miopic()), bits(ho.miopic()), "miopic map");
+    assert_eq!(lo.exact(), ho.exact(), "exact cells");
     assert_eq!(
-        live.observations.visited().as_slice(),
-        fleet.observations().visited().as_slice(),
-        "final visited mask"
+        lo.visited().as_slice(),
+        ho.visited().as_slice(),
+        "visited mask"
     );
+    let (le, he) = (live.estimator.estimate(), bus.estimate());
+    assert_eq!(bits(&le.mean), bits(&he.mean), "estimate");
     assert_eq!(
-        live.coordinator.visited().as_slice(),
-        fleet.observations().visited().as_slice()
+        le.std.as_deref().map(bits),
+        he.std.as_deref().map(bits),
+        "estimate std"
     );
+    let (lc, hc) = (&live.coordinator, bus.coordinator());
     assert_eq!(
-        live.coordinator.idleness().asv(),
-        fleet.idleness().asv(),
+        bits(lc.idleness().asv()),
+        bits(hc.idleness().asv()),
         "ASV idleness"
     );
     assert_eq!(
-        live.coordinator.idleness().total(),
-        fleet.idleness().total(),
+        bits(lc.idleness().total()),
+        bits(hc.idleness().total()),
         "total idleness"
     );
-    assert_eq!(live.coordinator.rewards(), fleet.rewards(), "last rewards");
+    assert_eq!(lc.rewards(), hc.rewards(), "the last event's rewards");
     assert_eq!(
-        live.coordinator.history.len() as u64,
-        steps + 1,
-        "metrics per state"
+        lc.reward_totals(),
+        hc.reward_totals(),
+        "rewards summed over the run"
     );
+    // The monitor is not part of the lockstep: it may miss a latched report under load, but
+    // what it saw must match, and it must have seen the last state.
+    let seen: Vec<&MetricsReport> = live
+        .monitor
+        .metrics
+        .iter()
+        .filter(|m| m.event_index > 0)
+        .collect();
+    assert!(
+        seen.last().is_some_and(|m| m.event_index == events),
+        "the monitor saw the last state"
+    );
+    for m in seen {
+        let h = &metrics[(m.event_index - 1) as usize];
+        assert_eq!(
+            on_the_wire(m),
+            on_the_wire(h),
+            "metrics of event {}",
+            m.event_index
+        );
+    }
+    assert_eq!(&live.monitor.trails, bus.trails(), "every vehicle's trail");
     assert_eq!(live.rejects.total(), 0, "{:?}", live.rejects.counts());
+}
+
+fn check_identical(overrides: &[&str], seed: u64, events: u64) {
+    let plan = plan(overrides, seed, events);
+    let run = live(&plan, 240);
+    let (bus, metrics) = headless(&plan, events);
+    assert_identical(&run, &bus, &metrics, events);
 }
 
 #[test]
@@ -181,16 +207,160 @@ fn dds_fleet_reproduces_the_headless_fleet() {
 }
 
 #[test]
-fn dds_fleet_reproduces_fisheye_and_miopic_modes() {
-    // A noisy camera and disk painting make the ingestion order matter.
+fn dds_fleet_reproduces_fisheye_disk_painting_and_knn() {
+    // A noisy camera and disk painting make the order of writes matter; KNN makes the
+    // estimate depend on every one of them.
     check_identical(
-        &["drone_camera:noise:=fisheye", "estimator:mode:=miopic"],
+        &[
+            "drone_camera:noise:=fisheye",
+            "estimator:mode:=miopic",
+            "estimator:estimator:=knn",
+        ],
         10_003,
-        80,
+        60,
     );
 }
 
-fn node(d: Discovery, name: &str) -> RosNode {
+#[test]
+fn dds_fleet_reproduces_a_larger_fleet() {
+    check_identical(
+        &[
+            "world_sim:asv_starts:=[[20,10],[40,20],[60,25],[80,30],[30,15],[50,20]]",
+            "world_sim:drone_starts:=[[50,20],[70,25]]",
+        ],
+        10_004,
+        40,
+    );
+}
+
+#[cfg(feature = "vae")]
+#[test]
+fn dds_fleet_reproduces_the_headless_fleet_with_the_shipped_vae() {
+    // The prior noise is fixed per grid shape, so the VAE's estimate is a pure function of
+    // its inputs and the two transports agree on it too.
+    let model = std::path::Path::new("models/nonoise.safetensors");
+    assert!(
+        model.exists(),
+        "the shipped model {} is missing",
+        model.display()
+    );
+    check_identical(
+        &[
+            "estimator:estimator:=vae",
+            "estimator:symmetries:=none",
+            "estimator:prior_samples:=2",
+        ],
+        10_005,
+        12,
+    );
+}
+
+/// The order the node kinds start in: world, estimator, coordinator, ASVs, drones.
+const KINDS: [&str; 5] = [
+    "world_sim",
+    "estimator",
+    "coordinator",
+    "asv",
+    "drone_camera",
+];
+
+/// Starts every node of `plan` kind by kind in `order` (indices into [`KINDS`]), a pause
+/// between kinds, and returns the world, estimator and coordinator as they ended.
+fn run_in_order(plan: &LaunchPlan, order: &[usize]) -> LiveRun {
+    let d = domain();
+    let (run, stalled) = with_watchdog(Duration::from_secs(120), |shutdown| {
+        let rejects = hetpatrol_shell::Rejects::default();
+        let mut handles = Vec::new();
+        for &k in order {
+            for (ns, name) in plan.nodes().into_iter().filter(|(_, n)| *n == KINDS[k]) {
+                let mut setup =
+                    NodeSetup::new(d, plan.file.clone(), &ns, name, shutdown.clone()).unwrap();
+                setup.rejects = rejects.clone();
+                handles.push((name, spawn_node(setup).unwrap()));
+            }
+            std::thread::sleep(Duration::from_millis(150));
+        }
+        let (mut world, mut estimator, mut coordinator) = (None, None, None);
+        // The world ends first; then everyone else is told to stop.
+        let w = handles.iter().position(|(n, _)| *n == "world_sim").unwrap();
+        let (_, h) = handles.remove(w);
+        if let Ok(Ok(Finished::World(x))) = h.join() {
+            world = Some(x);
+        }
+        shutdown.request();
+        for (name, h) in handles {
+            match h.join().expect("node thread") {
+                Ok(Finished::Estimator(x)) => estimator = Some(x),
+                Ok(Finished::Coordinator(x)) => coordinator = Some(x),
+                Ok(_) => {}
+                Err(e) => panic!("{name}: {e}"),
+            }
+        }
+        LiveRun {
+            world: *world.expect("the world ran"),
+            estimator: *estimator.expect("the estimator ran"),
+            coordinator: *coordinator.expect("the coordinator ran"),
+            monitor: hetpatrol_monitor::MonitorNode::default(),
+            rejects,
+            seconds: 0.0,
+        }
+    });
+    assert!(!stalled, "start order {order:?}: the lockstep stalled");
+    run
+}
+
+#[test]
+fn any_start_order_gives_the_same_run() {
+    let events = 16;
+    let plan = plan(&[], 10_001, events);
+    let (bus, _) = headless(&plan, events);
+    // Five rotations of the kinds, forwards and backwards: every kind starts first once and
+    // last once, and every kind starts before and after every other.
+    for r in 0..5 {
+        for backwards in [false, true] {
+            let mut order: Vec<usize> = (0..5).map(|i| (i + r) % 5).collect();
+            if backwards {
+                order.reverse();
+            }
+            let run = run_in_order(&plan, &order);
+            assert!(run.world.done(), "{order:?}: the world finished");
+            assert_eq!(run.world.world().events(), events, "{order:?}");
+            assert_eq!(
+                run.world.world().asvs(),
+                bus.world().asvs(),
+                "{order:?}: ASVs"
+            );
+            assert_eq!(
+                run.world.world().drones(),
+                bus.world().drones(),
+                "{order:?}"
+            );
+            assert_eq!(
+                bits(run.estimator.observations().miopic()),
+                bits(bus.observations().miopic()),
+                "{order:?}: miopic map"
+            );
+            assert_eq!(
+                bits(run.coordinator.idleness().total()),
+                bits(bus.idleness().total()),
+                "{order:?}: total idleness"
+            );
+            assert_eq!(
+                run.coordinator.reward_totals(),
+                bus.coordinator().reward_totals(),
+                "{order:?}: rewards"
+            );
+            assert_eq!(
+                run.rejects.total(),
+                0,
+                "{order:?}: {:?}",
+                run.rejects.counts()
+            );
+        }
+    }
+}
+
+fn probe(d: Discovery, name: &str) -> RosNode {
     NodeSetup::new(
         d,
         hetpatrol_params::ParamsFile::empty(),
@@ -198,222 +368,250 @@ fn node(d: Discovery, name: &str) -> RosNode {
         name,
         Shutdown::new(),
     )
-    .expect("setup")
+    .unwrap()
     .node()
-    .expect("node")
+    .unwrap()
+}
+
+/// Polls `sub` until a message arrives, or panics after `secs` naming it.
+fn wait_for<T: 'static + serde::de::DeserializeOwned>(sub: &In<T>, secs: u64) -> T {
+    let t0 = Instant::now();
+    loop {
+        match sub.inner().take() {
+            Ok(Some((m, _))) => return m,
+            Ok(None) => {}
+            Err(e) => panic!("{}: {e}", sub.topic()),
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(secs),
+            "{} never arrived within {secs} s",
+            sub.topic()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
 }
 
 #[test]
-fn late_joiners_get_the_latched_map_and_estimate_and_any_start_order_works() {
+fn bad_messages_into_a_running_fleet_are_counted_and_change_nothing() {
+    // A saboteur publishes, all along the run, one message of each kind of bad input on the
+    // fleet's own topics. Each must be refused with its reason and counted, and the run must
+    // be exactly the run without it.
+    let events = 40;
+    let mut plan = plan(&[], 10_002, events);
+    // Slow enough (about 4 s) for the saboteur to hit every state.
+    plan.file
+        .apply_override("world_sim:real_time_factor:=1000")
+        .unwrap();
     let d = domain();
-    let plan = plan(&[], 10_001);
-    let shutdown = Shutdown::new();
-    // The world starts alone and waits (lockstep) for everyone else.
-    let world = {
-        let setup =
-            NodeSetup::new(d, plan.file.clone(), "/", "world_sim", shutdown.clone()).unwrap();
+    let map = plan.loaded.map.clone();
+    let georef = plan.loaded.georef.clone();
+    let water = map.water_cells()[200];
+    let stop = Arc::new(AtomicBool::new(false));
+    let saboteur = {
+        let (stop, map, georef) = (stop.clone(), map.clone(), georef.clone());
         std::thread::spawn(move || {
-            hetpatrol_world::ros::run(
-                &setup,
-                &WorldConfig {
-                    max_events: Some(30),
-                    ..WorldConfig::default()
+            let mut node = probe(d, "saboteur");
+            let samples = node
+                .publisher(&topics::WATER_SAMPLE, Some("asv_0"))
+                .unwrap();
+            let snapshots = node.publisher(&topics::SNAPSHOT, Some("drone_0")).unwrap();
+            let ticks = node.publisher(&topics::LOCKSTEP_TICK, None).unwrap();
+            let images = node
+                .publisher(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)
+                .unwrap();
+            let goals = node.publisher(&topics::GOAL, Some("asv_1")).unwrap();
+            let fix = georef.cell_to_latlon(water);
+            let sample = |secs: i32, agent: &str| WaterSample {
+                header: Header::map(Time {
+                    sec: secs,
+                    nanosec: 0,
+                }),
+                agent_id: agent.into(),
+                position: cell_point(&georef, water),
+                latitude: fix.lat,
+                longitude: fix.lon,
+                value: 0.5,
+                sequence: 1_000_000,
+            };
+            let n = map.rows() * map.cols();
+            let mut image = convert::field_image(&map, &vec![0.5; n], Stamp::ZERO);
+            image.data[..4].copy_from_slice(&7.0f32.to_le_bytes());
+            let off_map = PoseStamped {
+                header: Header::map(Time { sec: 1, nanosec: 0 }),
+                pose: hetpatrol_msgs::geometry_msgs::Pose {
+                    position: Point {
+                        x: -1e7,
+                        y: 0.0,
+                        z: 0.0,
+                    },
+                    ..Default::default()
                 },
-            )
+            };
+            while !stop.load(Ordering::SeqCst) {
+                // A sample a million seconds ahead of the fleet's time.
+                samples.publish(sample(1_000_000, "asv_0"));
+                // A sample of another vehicle on asv_0's topic.
+                samples.publish(sample(1, "asv_9"));
+                // A snapshot through a filter the fleet's camera does not have.
+                snapshots.publish(DroneSnapshot {
+                    header: Header::map(Time { sec: 1, nanosec: 0 }),
+                    agent_id: "drone_0".into(),
+                    centre_row: water.row,
+                    centre_col: water.col,
+                    side: 9,
+                    noise_filter: "fisheye".into(),
+                    values: vec![0.5; 81],
+                    valid: vec![true; 81],
+                    sequence: 1_000_000,
+                });
+                // A tick whose two lists do not pair up.
+                ticks.publish(LockstepTick {
+                    header: Header::map(Time { sec: 0, nanosec: 0 }),
+                    agent_ids: vec!["asv_0".into(), "asv_1".into()],
+                    next_sequence: vec![1],
+                });
+                // An estimate with a value of 7 in it.
+                images.publish(image.clone());
+                // A goal far off the map.
+                goals.publish(off_map.clone());
+                std::thread::sleep(Duration::from_millis(50));
+            }
         })
     };
-    std::thread::sleep(Duration::from_millis(800));
-    // A late subscriber still gets the map.
-    let mut probe = node(d, "probe");
-    let map_sub = probe
-        .subscription::<OccupancyGrid>("/map", qos::map())
-        .unwrap();
-    let grid = wait_for(&map_sub, "/map", 10);
-    let lake = hetpatrol_grid::default_lake();
-    assert_eq!(grid.grid_shape(), Ok((lake.rows(), lake.cols())));
-    assert_eq!(grid.header.frame_id, "map");
-    // Then the rest of the fleet, estimator last.
-    let mut rest = Vec::new();
-    let mut nodes = plan.nodes();
-    nodes.retain(|(_, n)| *n != "world_sim");
-    nodes.reverse();
-    for (ns, name) in nodes {
-        let setup = NodeSetup::new(d, plan.file.clone(), &ns, name, shutdown.clone()).unwrap();
-        rest.push(std::thread::spawn(move || match name {
-            "estimator" => hetpatrol_estimator::ros::run(&setup).map(|o| Some(o.miopic().to_vec())),
-            "coordinator" => hetpatrol_coordinator::ros::run(&setup).map(|_| None),
-            "asv" => hetpatrol_asv::ros::run(&setup).map(|()| None),
-            _ => hetpatrol_drone::ros::run(&setup).map(|()| None),
-        }));
-        std::thread::sleep(Duration::from_millis(100));
+    let (run, stalled) = with_watchdog(Duration::from_secs(120), |shutdown| {
+        run_in_process(&plan, d, shutdown, true)
+    });
+    stop.store(true, Ordering::SeqCst);
+    saboteur.join().unwrap();
+    assert!(!stalled, "the lockstep stalled");
+    let run = run.expect("live run");
+    let counts = run.rejects.counts();
+    let has = |topic: &str, kind: &str| {
+        counts
+            .iter()
+            .any(|(t, k, n)| t.ends_with(topic) && k == kind && *n > 0)
+    };
+    for (topic, kind) in [
+        ("/asv_0/water_sample", "future"),
+        ("/asv_0/water_sample", "unknown_agent"),
+        ("/drone_0/snapshot", "wrong_filter"),
+        ("/lockstep/tick", "wrong_size"),
+        ("/importance_estimate/image", "out_of_range"),
+        ("/asv_1/goal", "off_map"),
+    ] {
+        assert!(has(topic, kind), "no {kind} on {topic} in {counts:?}");
     }
-    let world = world.join().expect("world thread").expect("world run");
-    let mut miopic = None;
-    for h in rest {
-        if let Some(m) = h.join().expect("node thread").expect("node run") {
-            miopic = Some(m);
-        }
-    }
-    let (fleet, _) = headless(&plan.params, 10_001, 30);
-    assert_eq!(world.events.len(), 30);
+    // Identical to the run nobody disturbed.
+    let plan0 = {
+        let mut p = plan.clone();
+        p.file
+            .apply_override("world_sim:real_time_factor:=0")
+            .unwrap();
+        p
+    };
+    let (bus, _) = headless(&plan0, events);
+    assert_eq!(run.world.world().asvs(), bus.world().asvs());
     assert_eq!(
-        miopic.as_deref(),
-        Some(fleet.observations().miopic()),
-        "same result whatever the start order"
+        bits(run.estimator.observations().miopic()),
+        bits(bus.observations().miopic()),
+        "no bad sample or snapshot reached the map"
     );
-
-    // A fresh estimator and a late subscriber: the estimate is latched too.
-    let mut est_plan = plan.file.clone();
-    est_plan
-        .set_override("estimator", "use_sim_time:=false")
-        .unwrap();
-    let sd = Shutdown::new();
-    let setup = NodeSetup::new(d, est_plan, "/", "estimator", sd.clone()).unwrap();
-    let est = std::thread::spawn(move || hetpatrol_estimator::ros::run(&setup));
-    std::thread::sleep(Duration::from_millis(500));
-    let arr = probe
-        .subscription::<Float32MultiArray>("/importance_estimate", qos::map())
-        .unwrap();
-    let twin = probe
-        .subscription::<OccupancyGrid>("/importance_estimate/grid", qos::map())
-        .unwrap();
-    let a = wait_for(&arr, "/importance_estimate", 10);
-    assert_eq!(a.grid_shape(), Ok((lake.rows(), lake.cols())));
-    let g = wait_for(&twin, "/importance_estimate/grid", 10);
-    assert!(g.data.iter().all(|&v| v == -1 || (0..=100).contains(&v)));
-    sd.request();
-    est.join()
-        .expect("estimator thread")
-        .expect("estimator run");
+    assert_eq!(
+        bits(&run.estimator.estimate().mean),
+        bits(&bus.estimate().mean)
+    );
+    assert_eq!(
+        bits(run.coordinator.idleness().total()),
+        bits(bus.idleness().total()),
+        "no bad estimate reached the idleness"
+    );
+    assert_eq!(
+        run.coordinator.reward_totals(),
+        bus.coordinator().reward_totals()
+    );
 }
 
 #[test]
-fn malformed_samples_are_counted_and_never_reach_the_map() {
+fn a_late_joiner_gets_the_latched_map_datum_and_estimate() {
     let d = domain();
-    let plan = plan(&[], 3);
-    let mut file = plan.file.clone();
-    file.set_override("estimator", "use_sim_time:=false")
+    // A long run at a real-time pace: the newcomer joins while it goes on.
+    let mut plan = plan(&[], 10_006, 1_000_000);
+    plan.file
+        .apply_override("world_sim:real_time_factor:=500")
         .unwrap();
-    let sd = Shutdown::new();
-    let setup = NodeSetup::new(d, file, "/", "estimator", sd.clone()).unwrap();
-    let rejects = setup.rejects.clone();
-    let est_thread = std::thread::spawn(move || hetpatrol_estimator::ros::run(&setup));
-    let map: &GridMap = hetpatrol_grid::default_lake();
-    let georef = convert::georeference(map, 170.0).unwrap();
-    let water = map.water_cells()[100];
-    let good = WaterSample {
-        header: Header::map(Time { sec: 1, nanosec: 0 }),
-        agent_id: "asv_0".into(),
-        row: water.row,
-        col: water.col,
-        position: convert::cell_point(&georef, water),
-        value: 0.75,
-        sequence: 0,
+    let shutdown = Shutdown::new();
+    let fleet = {
+        let (plan, shutdown) = (plan.clone(), shutdown.clone());
+        std::thread::spawn(move || run_in_process(&plan, d, &shutdown, true))
     };
-    let land = (0..map.rows() as i32)
-        .flat_map(|r| (0..map.cols() as i32).map(move |c| Cell::new(r, c)))
-        .find(|&c| !map.is_water(c))
-        .unwrap();
-    let bad = vec![
-        WaterSample {
-            value: f32::NAN,
-            ..good.clone()
-        },
-        WaterSample {
-            row: 5000,
-            ..good.clone()
-        },
-        WaterSample {
-            agent_id: "asv_7".into(),
-            ..good.clone()
-        },
-        WaterSample {
-            row: land.row,
-            col: land.col,
-            position: convert::cell_point(&georef, land),
-            ..good.clone()
-        },
-        WaterSample {
-            position: Point {
-                x: -1e6,
-                y: 0.0,
-                z: 0.0,
-            },
-            ..good.clone()
-        },
-        WaterSample {
-            value: 40.0,
-            ..good.clone()
-        },
-    ];
-    let mut pubs = node(d, "bad_asv");
-    let sample_pub = pubs
-        .publisher::<WaterSample>("/asv_0/water_sample", qos::sensor())
-        .unwrap();
-    let snap_pub = pubs
-        .publisher::<DroneSnapshot>("/drone_0/snapshot", qos::sensor())
-        .unwrap();
-    let est_sub = pubs
-        .subscription::<Float32MultiArray>("/importance_estimate", qos::map())
-        .unwrap();
-    let _ = wait_for(&est_sub, "initial estimate", 10);
-    // Resend until the estimator has counted all of them (the first may precede matching).
-    let bad_snapshot = DroneSnapshot {
-        header: Header::map(Time::ZERO),
-        agent_id: "drone_0".into(),
-        centre_row: water.row,
-        centre_col: water.col,
-        side: 9,
-        noise_filter: "nonoise".into(),
-        values: vec![0.5; 80],
-        valid: vec![true; 81],
-        sequence: 0,
-    };
-    let t0 = Instant::now();
-    while rejects.total() < 7 {
-        for m in &bad {
-            sample_pub.publish(m.clone()).unwrap();
-        }
-        snap_pub.publish(bad_snapshot.clone()).unwrap();
-        assert!(
-            t0.elapsed() < Duration::from_secs(15),
-            "rejects: {:?}",
-            rejects.counts()
-        );
-        std::thread::sleep(Duration::from_millis(200));
-    }
-    // Nothing bad reached the map: only the good sample changes it.
-    sample_pub.publish(good.clone()).unwrap();
-    let idx = map.index(water).unwrap();
-    let t0 = Instant::now();
-    let est = loop {
-        let a = wait_for(&est_sub, "estimate", 10);
-        if a.data[idx] == 0.75 || t0.elapsed() > Duration::from_secs(10) {
-            break a;
-        }
-    };
-    assert_eq!(est.data[idx], 0.75);
-    assert_eq!(
-        est.data.iter().filter(|&&v| v != 0.0).count(),
-        1,
-        "only the good sample"
+    std::thread::sleep(Duration::from_millis(1500));
+    let mut node = probe(d, "late_joiner");
+    let grid = wait_for(&node.subscription(&topics::MAP, None).unwrap(), 10);
+    let datum = wait_for(&node.subscription(&topics::MAP_DATUM, None).unwrap(), 10);
+    let truth = wait_for(&node.subscription(&topics::GROUND_TRUTH, None).unwrap(), 10);
+    let estimate = wait_for(
+        &node
+            .subscription(&topics::IMPORTANCE_ESTIMATE, None)
+            .unwrap(),
+        10,
     );
-    let kinds: Vec<String> = rejects.counts().into_iter().map(|(_, k, _)| k).collect();
-    for k in [
-        "non_finite",
-        "off_map",
-        "unknown_agent",
-        "not_water",
-        "out_of_range",
-        "wrong_size",
-    ] {
-        assert!(kinds.iter().any(|x| x == k), "no {k} reject in {kinds:?}");
+    let total = wait_for(
+        &node.subscription(&topics::TOTAL_IDLENESS, None).unwrap(),
+        10,
+    );
+    let tf = wait_for(&node.subscription(&topics::TF, None).unwrap(), 10);
+    shutdown.request();
+    let ended = fleet.join().unwrap();
+    assert!(ended.is_err(), "the run was cut short, and says so");
+    let map = &plan.loaded.map;
+    let n = map.rows() * map.cols();
+    assert_eq!(grid.grid_shape(), Ok((map.rows(), map.cols())));
+    assert_eq!(grid.header.frame_id, "map");
+    assert_eq!(
+        (datum.rows as usize, datum.cols as usize),
+        (map.rows(), map.cols())
+    );
+    assert_eq!(datum.cell_size_m, 170.0, "the shipped params' cell size");
+    assert!(datum.georeferenced, "the embedded lake is georeferenced");
+    let sw = plan.loaded.georef.south_west();
+    assert_eq!((datum.latitude, datum.longitude), (sw.lat, sw.lon));
+    assert_eq!(truth.data.len(), n);
+    assert_eq!(estimate.grid_shape(), Ok((map.rows(), map.cols())));
+    assert!(estimate.data.iter().all(|v| (0.0..=1.0).contains(v)));
+    assert_eq!(total.data.len(), n);
+    // The TF history a newcomer gets holds every vehicle of the fleet.
+    assert!(!tf.transforms.is_empty());
+    assert!(tf.transforms.iter().all(|t| t.header.frame_id == "map"));
+}
+
+#[test]
+fn a_missing_model_file_stops_the_estimator_naming_it() {
+    let plan = plan(
+        &["estimator:estimator:=/nonexistent/model.safetensors"],
+        6,
+        1,
+    );
+    let setup = NodeSetup::new(
+        domain(),
+        plan.file.clone(),
+        "/",
+        "estimator",
+        Shutdown::new(),
+    )
+    .unwrap();
+    let err = hetpatrol_estimator::ros::run(&setup)
+        .map(|_| ())
+        .expect_err("the estimator must not start")
+        .to_string();
+    assert!(err.contains("/nonexistent/model.safetensors"), "{err}");
+    if cfg!(feature = "vae") {
+        assert!(
+            err.contains("not found") || err.contains("No such file"),
+            "{err}"
+        );
+    } else {
+        assert!(err.contains("vae"), "{err}");
     }
-    sd.request();
-    est_thread
-        .join()
-        .expect("estimator thread")
-        .expect("estimator run");
 }
 
 #[test]
@@ -424,24 +622,25 @@ fn launch_in_threads_and_in_processes_end_alike() {
         let d = domain();
         let png = dir.join(format!("{mode}.png"));
         let csv = dir.join(format!("{mode}.csv"));
-        let mut args = vec![
-            "launch".to_owned(),
-            "--events".to_owned(),
-            "40".to_owned(),
-            "--rtf".to_owned(),
-            "0".to_owned(),
-            "--seed".to_owned(),
-            "7".to_owned(),
-            "--domain".to_owned(),
-            d.domain_id.to_string(),
-            "--quiet".to_owned(),
-            "--estimator".to_owned(),
-            "miopic".to_owned(),
-            "--png".to_owned(),
-            png.display().to_string(),
-            "--csv".to_owned(),
-            csv.display().to_string(),
-        ];
+        let mut args: Vec<String> = [
+            "launch",
+            "--events",
+            "40",
+            "--rtf",
+            "0",
+            "--seed",
+            "7",
+            "--quiet",
+            "--estimator",
+            "miopic",
+            "--domain",
+        ]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect();
+        args.push(d.domain_id.to_string());
+        args.extend(["--png".to_owned(), png.display().to_string()]);
+        args.extend(["--csv".to_owned(), csv.display().to_string()]);
         if mode == "processes" {
             args.push("--processes".to_owned());
         }
@@ -462,62 +661,93 @@ fn launch_in_threads_and_in_processes_end_alike() {
             "{mode}: no PNG"
         );
         let text = std::fs::read_to_string(&csv).unwrap();
-        assert!(text.starts_with("event_index,sim_time,coverage"), "{mode}");
+        assert!(
+            text.starts_with("event_index,sim_time_s,coverage"),
+            "{mode}"
+        );
         last_lines.push(text.lines().last().unwrap().to_owned());
     }
     // Lockstep: the same final metrics whatever the process layout.
     assert_eq!(last_lines[0], last_lines[1]);
+    assert!(last_lines[0].starts_with("40,"), "{}", last_lines[0]);
+}
+
+/// The `map`-frame position of a cell's centre.
+fn cell_point(georef: &hetpatrol_grid::Georeference, c: Cell) -> Point {
+    let p = georef.cell_to_enu(c);
+    Point {
+        x: p.x,
+        y: p.y,
+        z: 0.0,
+    }
+}
+
+/// Samples on the free-running estimator's topics, stamped now.
+fn wall_sample(
+    georef: &hetpatrol_grid::Georeference,
+    c: Cell,
+    value: f32,
+    seq: u32,
+) -> WaterSample {
+    let now = hetpatrol_shell::wall_stamp();
+    let fix = georef.cell_to_latlon(c);
+    WaterSample {
+        header: Header::map(convert::time_of(now)),
+        agent_id: "asv_0".into(),
+        position: cell_point(georef, c),
+        latitude: fix.lat,
+        longitude: fix.lon,
+        value,
+        sequence: seq,
+    }
 }
 
 #[test]
-fn the_knn_estimator_publishes_a_finite_estimate_unlike_the_miopic_map() {
+fn a_free_running_estimator_takes_a_real_vehicles_samples() {
+    // Wall time, no world: samples stamped with the wall clock, as a real vehicle sends
+    // them. KNN spreads them over the lake.
     let d = domain();
-    let plan = plan(&["estimator:estimator:=knn"], 5);
-    let mut file = plan.file.clone();
-    file.set_override("estimator", "use_sim_time:=false")
-        .unwrap();
+    let plan = plan(
+        &[
+            "estimator:estimator:=knn",
+            "lockstep:=false",
+            "use_sim_time:=false",
+        ],
+        5,
+        1,
+    );
     let sd = Shutdown::new();
-    let setup = NodeSetup::new(d, file, "/", "estimator", sd.clone()).unwrap();
+    let setup = NodeSetup::new(d, plan.file.clone(), "/", "estimator", sd.clone()).unwrap();
+    let rejects = setup.rejects.clone();
     let est_thread = std::thread::spawn(move || hetpatrol_estimator::ros::run(&setup));
-    let map: &GridMap = hetpatrol_grid::default_lake();
-    let georef = convert::georeference(map, 170.0).unwrap();
+    let map = &plan.loaded.map;
+    let georef = &plan.loaded.georef;
     let cells: Vec<Cell> = [100, 400, 900]
         .iter()
         .map(|&i| map.water_cells()[i])
         .collect();
-    let samples: Vec<WaterSample> = cells
-        .iter()
-        .enumerate()
-        .map(|(k, &c)| WaterSample {
-            header: Header::map(Time { sec: 1, nanosec: 0 }),
-            agent_id: "asv_0".into(),
-            row: c.row,
-            col: c.col,
-            position: convert::cell_point(&georef, c),
-            value: 0.3 + 0.2 * k as f32,
-            sequence: k as u32,
-        })
-        .collect();
-    let mut probe = node(d, "knn_probe");
-    let sample_pub = probe
-        .publisher::<WaterSample>("/asv_0/water_sample", qos::sensor())
+    let mut node = probe(d, "real_asv_0");
+    let samples = node
+        .publisher(&topics::WATER_SAMPLE, Some("asv_0"))
         .unwrap();
-    let est_sub = probe
-        .subscription::<Float32MultiArray>("/importance_estimate", qos::map())
+    let est_sub = node
+        .subscription(&topics::IMPORTANCE_ESTIMATE, None)
         .unwrap();
-    let _ = wait_for(&est_sub, "initial estimate", 10);
     let t0 = Instant::now();
+    let mut seq = 0;
     let est = loop {
-        for m in &samples {
-            sample_pub.publish(m.clone()).unwrap();
+        for (k, &c) in cells.iter().enumerate() {
+            samples.publish(wall_sample(georef, c, 0.3 + 0.2 * k as f32, seq));
+            seq += 1;
         }
         std::thread::sleep(Duration::from_millis(200));
         let mut latest = None;
-        while let Ok(Some((m, _))) = est_sub.take() {
+        while let Ok(Some((m, _))) = est_sub.inner().take() {
             latest = Some(m);
         }
-        let all_in =
-            |a: &Float32MultiArray| cells.iter().all(|&c| a.data[map.index(c).unwrap()] > 0.0);
+        let all_in = |a: &hetpatrol_msgs::std_msgs::Float32MultiArray| {
+            cells.iter().all(|&c| a.data[map.index(c).unwrap()] > 0.0)
+        };
         match latest {
             Some(a) if all_in(&a) => break a,
             _ => assert!(
@@ -526,41 +756,15 @@ fn the_knn_estimator_publishes_a_finite_estimate_unlike_the_miopic_map() {
             ),
         }
     };
-    assert_eq!(est.grid_shape(), Ok((map.rows(), map.cols())));
+    assert!(est
+        .data
+        .iter()
+        .all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
     assert!(
-        est.data
-            .iter()
-            .all(|v| v.is_finite() && (0.0..=1.0).contains(v)),
-        "finite, in [0, 1]"
+        est.data.iter().filter(|&&v| v > 0.0).count() > 10 * cells.len(),
+        "KNN spreads three samples over the lake"
     );
-    // The miopic map is non-zero on the three sampled cells only; KNN spreads them.
-    let mut miopic = vec![0.0_f32; map.rows() * map.cols()];
-    for m in &samples {
-        miopic[map.index(Cell::new(m.row, m.col)).unwrap()] = m.value;
-    }
-    assert_ne!(est.data, miopic, "knn is not the miopic map");
-    assert!(est.data.iter().filter(|&&v| v > 0.0).count() > cells.len());
+    assert_eq!(rejects.total(), 0, "{:?}", rejects.counts());
     sd.request();
-    est_thread
-        .join()
-        .expect("estimator thread")
-        .expect("estimator run");
-}
-
-#[test]
-fn a_missing_model_file_stops_the_estimator_naming_it() {
-    let d = domain();
-    let plan = plan(&["estimator:estimator:=/nonexistent/model.safetensors"], 6);
-    let setup = NodeSetup::new(d, plan.file.clone(), "/", "estimator", Shutdown::new()).unwrap();
-    let err = hetpatrol_estimator::ros::run(&setup)
-        .map(|_| ())
-        .expect_err("the estimator must not start")
-        .to_string();
-    assert!(err.contains("/nonexistent/model.safetensors"), "{err}");
-    assert!(err.contains("estimator: knn"), "{err}");
-    if cfg!(feature = "vae") {
-        assert!(err.contains("not found"), "{err}");
-    } else {
-        assert!(err.contains("lacks the `vae` feature"), "{err}");
-    }
+    est_thread.join().unwrap().unwrap();
 }

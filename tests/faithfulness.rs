@@ -2,18 +2,24 @@
 //! on the reference grid, seeds from 10000. Targets and tolerances are those of the
 //! simulation-cores issue (#2), measured on the reference implementation.
 use hetpatrol::simulate::{run, SimulateJob, Summary};
+use hetpatrol_estimator::EstimatorChoice;
+use hetpatrol_grid::LoadedMap;
 
 use crate::util::{reference_map, reference_params};
 
 fn summary(drone_visited_square: bool, episodes: usize) -> Summary {
     let mut params = reference_params();
+    // The statistics are of the fleet's motion and sensing; the miopic map keeps the
+    // estimator out of them (and fast).
+    params.estimator.estimator = EstimatorChoice::Miopic;
     params.estimator.influence_drone_visited_map = drone_visited_square;
     let job = SimulateJob {
         episodes,
         steps: 321,
         seed: 10_000,
     };
-    let stats = run(reference_map(), &params, &job).expect("episodes run");
+    let loaded = LoadedMap::from_map(reference_map(), 1.0, "reference grid").expect("map");
+    let stats = run(&loaded, &params, &job).expect("episodes run");
     Summary::new(&stats, 321, 10_000, 1.0, 1)
 }
 

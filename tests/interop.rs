@@ -2,19 +2,20 @@
 //!
 //! Needs the venv of `scripts/setup-ros-venv`, named by `HETPATROL_ROS_PYTHON`. Without that
 //! variable the tests print why and pass without running; with it set, a venv that cannot
-//! import rclpy and hetpatrol_msgs fails them loudly. Every rclpy process runs with
+//! import rclpy, hetpatrol_msgs and mavros_msgs fails them loudly. Every rclpy process runs with
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` and a domain of its own (140, 141, …).
 // A failed unwrap is the test's failure report.
 #![allow(clippy::unwrap_used)]
 
 use std::path::PathBuf;
 use std::process::{Command, Output};
-use std::sync::atomic::{AtomicU16, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU16, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use hetpatrol::launch::{run_in_process, FleetPlan};
-use hetpatrol_shell::{convert, Discovery, NodeSetup, Shutdown};
-use hetpatrol_world::ros::WorldConfig;
+use hetpatrol::launch::{run_in_process, LaunchPlan};
+use hetpatrol_grid::{Cell, GridMap, LatLon};
+use hetpatrol_shell::{Discovery, NodeSetup, Shutdown};
 
 fn domain() -> Discovery {
     static NEXT: AtomicU16 = AtomicU16::new(140);
@@ -40,13 +41,13 @@ fn ros_python() -> Option<PathBuf> {
     let check = Command::new(&py)
         .args([
             "-c",
-            "import rclpy, std_msgs.msg, nav_msgs.msg, geometry_msgs.msg, hetpatrol_msgs.msg",
+            "import rclpy, std_msgs.msg, nav_msgs.msg, geometry_msgs.msg, sensor_msgs.msg, hetpatrol_msgs.msg, mavros_msgs.msg",
         ])
         .output()
         .unwrap_or_else(|e| panic!("HETPATROL_ROS_PYTHON={} cannot run: {e}", py.display()));
     assert!(
         check.status.success(),
-        "HETPATROL_ROS_PYTHON={} cannot import rclpy and hetpatrol_msgs (rerun scripts/setup-ros-venv): {}",
+        "HETPATROL_ROS_PYTHON={} cannot import rclpy, hetpatrol_msgs and mavros_msgs (rerun scripts/setup-ros-venv): {}",
         py.display(),
         String::from_utf8_lossy(&check.stderr)
     );
@@ -83,21 +84,22 @@ fn text(o: &Output) -> String {
 fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
     let Some(py) = ros_python() else { return };
     let d = domain();
-    let plan = FleetPlan::load(None, &[], Some(10_000)).unwrap();
+    let plan = LaunchPlan::load(
+        None,
+        &[
+            "world_sim:seed:=10000".to_owned(),
+            "world_sim:real_time_factor:=500".to_owned(),
+            "estimator:estimator:=miopic".to_owned(),
+        ],
+    )
+    .unwrap();
     let sd = Shutdown::new();
     let fleet = {
         let (plan, sd) = (plan.clone(), sd.clone());
-        std::thread::spawn(move || {
-            let cfg = WorldConfig {
-                max_sim_time: Some(600.0),
-                rtf: 20.0,
-                ..WorldConfig::default()
-            };
-            run_in_process(&plan, d, &cfg, &sd)
-        })
+        std::thread::spawn(move || run_in_process(&plan, d, &sd, true))
     };
     std::thread::sleep(Duration::from_secs(2));
-    let map = &plan.map;
+    let map = &plan.loaded.map;
     let land = map.rows() * map.cols() - map.water_count();
     let cell = plan.params.world.cell_size_m;
     let t0 = Instant::now();
@@ -123,62 +125,225 @@ fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
     );
 }
 
-#[test]
-fn rclpy_plays_a_real_asv_and_the_estimator_uses_its_samples() {
+/// A pond of about 200 m × 150 m near Lake Ypacaraí, a hexagon, as GeoJSON.
+fn pond_geojson() -> String {
+    let (lat0, lon0) = (-25.30, -57.35);
+    let (dlat, dlon) = (150.0 / 111_320.0, 200.0 / 100_640.0);
+    let ring: Vec<String> = [
+        (0.25, 0.0),
+        (0.75, 0.0),
+        (1.0, 0.5),
+        (0.75, 1.0),
+        (0.25, 1.0),
+        (0.0, 0.5),
+        (0.25, 0.0),
+    ]
+    .iter()
+    .map(|(x, y)| format!("[{}, {}]", lon0 + x * dlon, lat0 + y * dlat))
+    .collect();
+    format!(
+        r#"{{"type": "Polygon", "coordinates": [[{}]]}}"#,
+        ring.join(", ")
+    )
+}
+
+/// What the boat script reports.
+struct BoatLog {
+    setpoints: Vec<LatLon>,
+    samples: Vec<LatLon>,
+}
+
+fn boat_log(out: &Output) -> BoatLog {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .rev()
+        .find(|l| l.starts_with('{'))
+        .unwrap_or_else(|| panic!("no JSON from the boat: {}", text(out)));
+    let v: serde_json::Value = serde_json::from_str(line).unwrap();
+    let pts = |key: &str| -> Vec<LatLon> {
+        v[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| LatLon::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    BoatLog {
+        setpoints: pts("setpoints"),
+        samples: pts("samples"),
+    }
+}
+
+/// A wall-time fleet of 3 simulated ASVs and 1 drone on a pond, which a boat played by rclpy
+/// joins as `asv_3` through `bridge`; the boat's planner steers it, and its samples and track
+/// reach the estimator and the coordinator.
+fn real_boat_joins_a_wall_time_fleet(bridge: &str) {
     let Some(py) = ros_python() else { return };
     let d = domain();
-    let plan = FleetPlan::load(None, &[], Some(1)).unwrap();
-    let mut file = plan.file.clone();
-    file.set_override("estimator", "use_sim_time:=false")
-        .unwrap();
-    // The miopic estimate shows the real ASV's values exactly where it sampled, which is what
-    // the peer checks; a model's estimate would only be near them.
-    file.set_override("estimator", "estimator:=miopic").unwrap();
-    let sd = Shutdown::new();
-    let setup = NodeSetup::new(d, file, "/", "estimator", sd.clone()).unwrap();
-    let rejects = setup.rejects.clone();
-    let est = std::thread::spawn(move || hetpatrol_estimator::ros::run(&setup));
-    let map = &plan.map;
-    let georef = convert::georeference(map, plan.params.world.cell_size_m).unwrap();
-    let cells = [
-        map.water_cells()[300],
-        map.water_cells()[301],
-        map.water_cells()[900],
-    ];
-    let values = [0.25f32, 0.5, 0.875];
-    let samples: Vec<String> = cells
+    let dir = crate::util::tmp_dir("pond");
+    let pond = dir.join("pond.geojson");
+    std::fs::write(&pond, pond_geojson()).unwrap();
+    let cell_m = 5.0;
+    let map = GridMap::from_geojson(&pond_geojson(), cell_m).unwrap();
+    let water = map.water_cells();
+    let starts: Vec<Cell> = [0.2, 0.4, 0.6, 0.8, 0.5]
         .iter()
-        .zip(values)
-        .map(|(&c, v)| {
-            let p = convert::cell_point(&georef, c);
-            format!(
-                r#"{{"row": {}, "col": {}, "x": {}, "y": {}, "value": {v}}}"#,
-                c.row, c.col, p.x, p.y
-            )
-        })
+        .map(|f| water[(f * water.len() as f64) as usize])
         .collect();
+    let list = |cs: &[Cell]| {
+        let v: Vec<String> = cs
+            .iter()
+            .map(|c| format!("[{},{}]", c.row, c.col))
+            .collect();
+        format!("[{}]", v.join(","))
+    };
+    let seconds = 30.0;
+    let o: Vec<String> = [
+        format!("world_sim:map_file:={}", pond.display()),
+        format!("world_sim:cell_size_m:={cell_m}"),
+        format!("world_sim:asv_starts:={}", list(&starts[..4])),
+        format!("world_sim:drone_starts:={}", list(&starts[4..])),
+        "world_sim:external_vehicles:=[asv_3]".to_owned(),
+        "world_sim:asv_speed_mps:=2.0".to_owned(),
+        format!("world_sim:duration_s:={}", seconds + 8.0),
+        format!("/asv_3/asv:bridge:={bridge}"),
+        "use_sim_time:=false".to_owned(),
+        "lockstep:=false".to_owned(),
+        // The miopic estimate shows the boat's values exactly where it sampled.
+        "estimator:estimator:=miopic".to_owned(),
+    ]
+    .into_iter()
+    .collect();
+    let plan = LaunchPlan::load(None, &o).unwrap();
+    assert!(!plan
+        .roster
+        .is_simulated(hetpatrol_protocol::AgentId::asv(3)));
+    let sd = Shutdown::new();
+    let fleet = {
+        let (plan, sd) = (plan.clone(), sd.clone());
+        std::thread::spawn(move || run_in_process(&plan, d, &sd, true))
+    };
+    let georef = &plan.loaded.georef;
+    let start = georef.cell_to_latlon(starts[3]);
+    let value = 0.625f32;
+    // Which cells ever held the boat's value in a published estimate (a drone snapshot or a
+    // simulated ASV may overwrite one later, as it should).
+    let stop = Arc::new(AtomicBool::new(false));
+    let watcher = {
+        let stop = stop.clone();
+        let n = plan.loaded.map.rows() * plan.loaded.map.cols();
+        std::thread::spawn(move || {
+            let mut node = NodeSetup::new(
+                d,
+                hetpatrol_params::ParamsFile::empty(),
+                "/",
+                "estimate_watcher",
+                Shutdown::new(),
+            )
+            .unwrap()
+            .node()
+            .unwrap();
+            let sub = node
+                .subscription(&hetpatrol_msgs::topics::IMPORTANCE_ESTIMATE, None)
+                .unwrap();
+            let mut held = vec![false; n];
+            while !stop.load(Ordering::SeqCst) {
+                while let Ok(Some((m, _))) = sub.inner().take() {
+                    for (h, &v) in held.iter_mut().zip(&m.data) {
+                        *h |= v == value;
+                    }
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            held
+        })
+    };
     let out = rclpy(
         &py,
         d,
-        "real_asv.py",
-        &[format!("[{}]", samples.join(", ")), "30".to_owned()],
+        "real_boat.py",
+        &[
+            bridge.to_owned(),
+            "asv_3".to_owned(),
+            start.lat.to_string(),
+            start.lon.to_string(),
+            "2.0".to_owned(),
+            value.to_string(),
+            seconds.to_string(),
+        ],
     );
-    sd.request();
-    let obs = est
-        .join()
-        .expect("estimator thread")
-        .expect("estimator run");
-    assert!(
-        out.status.success(),
-        "rclpy ASV: {} (rejects: {:?})",
-        text(&out),
-        rejects.counts()
-    );
-    for (c, v) in cells.iter().zip(values) {
-        let i = map.index(*c).unwrap();
-        assert_eq!(obs.miopic()[i], v, "cell {c}");
-        assert!(obs.visited().as_slice()[i]);
+    let live = fleet.join().unwrap();
+    stop.store(true, Ordering::SeqCst);
+    let held = watcher.join().unwrap();
+    assert!(out.status.success(), "the boat: {}", text(&out));
+    let live = live.expect("the fleet ran to its end");
+    let log = boat_log(&out);
+    let map = &plan.loaded.map;
+    // The planner steered the boat: several setpoints, each on water.
+    let targets: Vec<Cell> = log
+        .setpoints
+        .iter()
+        .map(|&p| georef.latlon_to_cell(p).expect("a setpoint on the grid"))
+        .collect();
+    assert!(targets.len() >= 3, "setpoints {:?}", log.setpoints);
+    for c in &targets {
+        assert!(map.is_water(*c), "setpoint at {c} is on land");
     }
-    assert_eq!(rejects.total(), 0, "{:?}", rejects.counts());
-    eprintln!("rclpy ASV: {}", text(&out));
+    // Its samples are in the estimate, at the cells where it took them.
+    let sampled: std::collections::BTreeSet<Cell> = log
+        .samples
+        .iter()
+        .filter_map(|&p| georef.latlon_to_cell(p))
+        .collect();
+    assert!(
+        sampled.len() >= 3,
+        "the boat crossed only {} cells",
+        sampled.len()
+    );
+    let holding = sampled
+        .iter()
+        .filter(|&&c| held[map.index(c).unwrap()])
+        .count();
+    // The boat's last sample may go out after the estimator's last estimate, and one that
+    // straddles a cell edge may land in the cell next door.
+    assert!(
+        holding * 10 >= sampled.len() * 8,
+        "only {holding} of the {} cells the boat sampled ever held its value",
+        sampled.len()
+    );
+    // The coordinator reset idleness along its track.
+    let idl = live.coordinator.idleness().asv();
+    let mean = |cells: &mut dyn Iterator<Item = usize>| {
+        let v: Vec<f32> = cells.map(|i| idl[i]).collect();
+        v.iter().sum::<f32>() / v.len().max(1) as f32
+    };
+    let on_track = mean(&mut sampled.iter().map(|&c| map.index(c).unwrap()));
+    let everywhere = mean(&mut map.water_cells().iter().map(|&c| map.index(c).unwrap()));
+    assert!(
+        on_track < 0.5 * everywhere,
+        "ASV idleness on the boat's track {on_track}, over the pond {everywhere}"
+    );
+    let bad: Vec<_> = live
+        .rejects
+        .counts()
+        .into_iter()
+        .filter(|(t, _, _)| t.starts_with("/asv_3"))
+        .collect();
+    assert!(bad.is_empty(), "the boat's messages were refused: {bad:?}");
+    eprintln!(
+        "{bridge} boat: {} setpoints, {} cells sampled, idleness {on_track:.3} on its track vs {everywhere:.3}",
+        targets.len(),
+        sampled.len()
+    );
+}
+
+#[test]
+fn a_mavros_boat_joins_a_wall_time_fleet() {
+    real_boat_joins_a_wall_time_fleet("mavros");
+}
+
+#[test]
+fn a_plain_ros_boat_joins_a_wall_time_fleet() {
+    real_boat_joins_a_wall_time_fleet("ros");
 }

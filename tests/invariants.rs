@@ -1,29 +1,47 @@
 //! Invariants of the headless fleet, for arbitrary seeds and fleet options.
-use std::sync::Arc;
-
-use hetpatrol::config::FleetParams;
-use hetpatrol::fleet::Fleet;
-use hetpatrol_grid::default_lake;
+use hetpatrol_estimator::EstimatorChoice;
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::{LoadedMap, NoiseKind};
 use proptest::prelude::*;
 
-fn fleet(seed: u64, noise: &str, square: bool, dynamic: bool) -> Fleet {
+fn lake() -> LoadedMap {
+    hetpatrol_grid::MapSource::embedded()
+        .load()
+        .expect("the embedded lake")
+}
+
+fn params(noise: NoiseKind, square: bool, dynamic: bool) -> FleetParams {
     let mut p = FleetParams::defaults().expect("defaults");
-    p.drone.noise = noise.to_owned();
+    p.drone.noise = noise;
+    p.estimator.estimator = EstimatorChoice::Miopic;
     p.estimator.influence_drone_visited_map = square;
     p.world.ground_truth.dynamic = dynamic;
     p.world.ground_truth.peak_change = if dynamic { 17 } else { 0 };
-    Fleet::new(Arc::new(default_lake().clone()), &p, seed)
+    p
+}
+
+fn bus(seed: u64, noise: NoiseKind, square: bool, dynamic: bool) -> HeadlessBus {
+    HeadlessBus::new(lake(), &params(noise, square, dynamic), seed)
         .expect("fleet")
         .0
+}
+
+fn any_noise() -> impl Strategy<Value = NoiseKind> {
+    prop::sample::select(vec![
+        NoiseKind::NoNoise,
+        NoiseKind::Mean,
+        NoiseKind::FishEye,
+    ])
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
 
     #[test]
-    fn agents_on_water_and_maps_bounded(seed in 0u64..1_000_000, noise in prop::sample::select(vec!["nonoise", "mean", "fisheye"]), square: bool, dynamic: bool) {
-        let mut f = fleet(seed, noise, square, dynamic);
+    fn agents_on_water_maps_bounded_and_time_in_seconds(seed in 0u64..1_000_000, noise in any_noise(), square: bool, dynamic: bool) {
+        let mut f = bus(seed, noise, square, dynamic);
         let map = f.map().clone();
+        let unit_s = f.params().kinematics().unit_s();
         let mut last_time = 0.0;
         for _ in 0..120 {
             f.step().expect("step");
@@ -35,8 +53,12 @@ proptest! {
             for &c in w.drones() {
                 prop_assert!(map.is_water(c));
             }
-            prop_assert!(w.time() >= last_time);
+            prop_assert!(w.time() > last_time, "every event takes time");
             last_time = w.time();
+            // The live protocol speaks seconds: the state's stamp is its time in thesis
+            // units times the seconds one unit takes (cell size / ASV speed).
+            let secs = f.world_node().stamp().as_secs_f64();
+            prop_assert!((secs - w.time() * unit_s).abs() < 1e-6, "{secs} s for {} units", w.time());
             let idl = f.idleness();
             prop_assert!(idl.asv().iter().chain(idl.total()).all(|v| (0.0..=1.0).contains(v)));
             prop_assert!(f.observations().miopic().iter().all(|v| v.is_finite() && (0.0..=1.0).contains(v)));
@@ -49,12 +71,13 @@ proptest! {
                 }
             }
         }
+        prop_assert!(f.rejects().is_empty(), "{:?}", f.rejects());
     }
 
     #[test]
     fn deterministic_for_a_seed(seed in 0u64..1_000_000) {
-        let mut a = fleet(seed, "fisheye", true, true);
-        let mut b = fleet(seed, "fisheye", true, true);
+        let mut a = bus(seed, NoiseKind::FishEye, true, true);
+        let mut b = bus(seed, NoiseKind::FishEye, true, true);
         for _ in 0..80 {
             let ea = a.step().expect("step").clone();
             let eb = b.step().expect("step").clone();
@@ -68,20 +91,23 @@ proptest! {
 
 #[test]
 fn reset_replays_an_episode_exactly() {
-    let mut f = fleet(5, "nonoise", false, false);
-    let run =
-        |f: &mut Fleet| -> Vec<_> { (0..50).map(|_| f.step().expect("step").clone()).collect() };
+    let mut f = bus(5, NoiseKind::NoNoise, false, false);
+    let run = |f: &mut HeadlessBus| -> Vec<_> {
+        (0..50).map(|_| f.step().expect("step").clone()).collect()
+    };
     let first = run(&mut f);
+    let trails = f.trails().clone();
     f.reset(5);
     assert_eq!(run(&mut f), first);
+    assert_eq!(f.trails(), &trails);
     f.reset(6);
     assert_ne!(run(&mut f), first, "another seed gives another episode");
 }
 
 #[test]
 fn no_drone_fleet_moves_asvs_every_event() {
-    let p = FleetParams::defaults().expect("defaults").without_drones();
-    let (mut f, _) = Fleet::new(Arc::new(default_lake().clone()), &p, 3).expect("fleet");
+    let p = params(NoiseKind::NoNoise, false, false).without_drones();
+    let (mut f, _) = HeadlessBus::new(lake(), &p, 3).expect("fleet");
     for t in 0..30 {
         let ev = f.step().expect("step");
         assert!(ev.asv_moved, "event {t}");
@@ -91,4 +117,29 @@ fn no_drone_fleet_moves_asvs_every_event() {
         (f.world().time() - 60.0).abs() < 1e-9,
         "30 moves of 2 time units"
     );
+    // 30 moves of 2 cells of 170 m at 6 km/h: 30 · 2 · 102 s.
+    let secs = f.world_node().stamp().as_secs_f64();
+    assert!((secs - 6120.0).abs() < 1e-6, "{secs} s");
+}
+
+#[test]
+fn camera_names_parse_in_any_case_and_alias() {
+    // The thesis and the reference code spell the filters differently; all of these name the
+    // same three filters.
+    for (text, kind) in [
+        ("FishEye", NoiseKind::FishEye),
+        ("fish_eye", NoiseKind::FishEye),
+        ("MEAN", NoiseKind::Mean),
+        ("fog", NoiseKind::Mean),
+        ("NoNoise", NoiseKind::NoNoise),
+        ("none", NoiseKind::NoNoise),
+    ] {
+        let (p, _) = FleetParams::load(None, &[format!("drone_camera:noise:={text}")])
+            .unwrap_or_else(|e| panic!("{text}: {e}"));
+        assert_eq!(p.drone.noise, kind, "{text}");
+        assert_eq!(p.drones(), Some(kind));
+    }
+    let err = FleetParams::load(None, &["drone_camera:noise:=infrared".to_owned()])
+        .expect_err("no such filter");
+    assert!(format!("{err:#}").contains("infrared"), "{err:#}");
 }

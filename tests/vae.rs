@@ -3,9 +3,11 @@
 //! JSON, and bad weights or datasets are clear errors. CPU only, tiny models, a few steps.
 use std::sync::Arc;
 
-use hetpatrol::fleet::Fleet;
+use hetpatrol_estimator::select::shipped_model_path;
 use hetpatrol_estimator::vae::VaeEstimator;
-use hetpatrol_estimator::{shipped_model_path, Estimator};
+use hetpatrol_estimator::{Estimator, EstimatorChoice};
+use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_grid::{LoadedMap, NoiseKind};
 use hetpatrol_world::lakes::random_lake_sized;
 
 use crate::util::{hetpatrol, reference_map_path, root, stderr, stdout, tmp_dir};
@@ -14,14 +16,14 @@ use crate::util::{hetpatrol, reference_map_path, root, stderr, stdout, tmp_dir};
 fn every_shipped_model_loads_and_estimates_in_unit_range() {
     // Each model on its own fleet, on the embedded lake and on a 57×60 random lake.
     let fleets = [
-        ("nodrone", false, "nonoise", false),
-        ("nonoise", true, "nonoise", false),
-        ("fisheye", true, "fisheye", true),
-        ("mean", true, "mean", false),
+        ("nodrone", false, NoiseKind::NoNoise, false),
+        ("nonoise", true, NoiseKind::NoNoise, false),
+        ("fisheye", true, NoiseKind::FishEye, true),
+        ("mean", true, NoiseKind::Mean, false),
     ];
     let lake = Arc::new(random_lake_sized(3, 57, 60, 0.3));
     for (name, drones, noise, square) in fleets {
-        let path = shipped_model_path(&root().join("models"), drones, noise).expect("known fleet");
+        let path = shipped_model_path(&root().join("models"), drones.then_some(noise));
         assert!(path.ends_with(format!("{name}.safetensors")));
         let card = path.with_extension("json");
         let card: serde_json::Value =
@@ -33,13 +35,15 @@ fn every_shipped_model_loads_and_estimates_in_unit_range() {
             Arc::new(hetpatrol_grid::default_lake().clone()),
             lake.clone(),
         ] {
-            let mut params = hetpatrol::config::FleetParams::defaults().expect("defaults");
-            params.drone.noise = noise.into();
+            let mut params = FleetParams::defaults().expect("defaults");
+            params.drone.noise = noise;
+            params.estimator.estimator = EstimatorChoice::Miopic;
             params.estimator.influence_drone_visited_map = square;
             if !drones {
                 params = params.without_drones();
             }
-            let (mut fleet, _) = Fleet::new(map.clone(), &params, 10_000).expect("fleet");
+            let loaded = LoadedMap::from_map(map.clone(), 170.0, "test lake").expect("map");
+            let (mut fleet, _) = HeadlessBus::new(loaded, &params, 10_000).expect("fleet");
             for _ in 0..40 {
                 fleet.step().expect("step");
             }

@@ -13,14 +13,18 @@ use std::fmt;
 use serde::ser::{self, Impossible, Serialize};
 
 use crate::builtin_interfaces::Time;
-use crate::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
-use crate::hetpatrol_msgs::{
-    AgentReward, AsvCommand, DroneCommand, DroneSnapshot, FleetMetrics, WaterSample,
+use crate::geometry_msgs::{
+    Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3,
 };
+use crate::hetpatrol_msgs::{
+    AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick, MapDatum, WaterSample,
+};
+use crate::mavros_msgs::GlobalPositionTarget;
 use crate::nav_msgs::{MapMetaData, OccupancyGrid};
 use crate::rosgraph_msgs::Clock;
 use crate::sensor_msgs::{Image, NavSatFix, NavSatStatus};
 use crate::std_msgs::{Float32MultiArray, Header};
+use crate::tf2_msgs::TFMessage;
 use crate::RosType;
 
 #[derive(Debug)]
@@ -314,13 +318,32 @@ macro_rules! golden {
     };
 }
 
+const STAMP: Time = Time {
+    sec: 7,
+    nanosec: 250_000_000,
+};
+
 fn header(frame_id: &str) -> Header {
     Header {
-        stamp: Time {
-            sec: 7,
-            nanosec: 250_000_000,
-        },
+        stamp: STAMP,
         frame_id: frame_id.to_owned(),
+    }
+}
+
+/// The `WaterSample` fixture, with its WGS-84 position as given.
+fn water_sample(latitude: f64, longitude: f64) -> WaterSample {
+    WaterSample {
+        header: header("map"),
+        agent_id: "asv_0".into(),
+        position: Point {
+            x: 160.0,
+            y: 70.0,
+            z: 0.0,
+        },
+        latitude,
+        longitude,
+        value: 0.75,
+        sequence: 7,
     }
 }
 
@@ -401,27 +424,67 @@ fn standard_messages_match_rclpy_bytes() {
         },
     };
     assert_golden(&clock, golden!("rosgraph_msgs__Clock"));
+
+    let tf = TFMessage {
+        transforms: vec![
+            TransformStamped {
+                header: header("map"),
+                child_frame_id: "asv_0/base_link".into(),
+                transform: Transform {
+                    translation: Vector3 {
+                        x: 1.5,
+                        y: -2.25,
+                        z: 0.0,
+                    },
+                    rotation: Quaternion {
+                        x: 0.0,
+                        y: 0.0,
+                        z: 0.6,
+                        w: 0.8,
+                    },
+                },
+            },
+            TransformStamped {
+                header: header("map"),
+                child_frame_id: "drone_0/base_link".into(),
+                transform: Transform {
+                    translation: Vector3 {
+                        x: 10.0,
+                        y: 20.0,
+                        z: 30.5,
+                    },
+                    rotation: Quaternion::IDENTITY,
+                },
+            },
+        ],
+    };
+    assert_golden(&tf, golden!("tf2_msgs__TFMessage"));
+
+    let target = GlobalPositionTarget {
+        velocity: Vector3 {
+            x: 0.5,
+            y: -0.25,
+            z: 0.125,
+        },
+        acceleration_or_force: Vector3 {
+            x: 1.0,
+            y: 2.0,
+            z: 3.0,
+        },
+        yaw: 0.75,
+        yaw_rate: -0.5,
+        ..GlobalPositionTarget::position(STAMP, -25.3, -57.1, 1.5)
+    };
+    assert_golden(&target, golden!("mavros_msgs__GlobalPositionTarget"));
 }
 
-/// One fixture per `hetpatrol_msgs` message, except `WorldEvent`: it has no golden file (it is
-/// simulation-only bookkeeping; its layout is pinned by the schema test against
-/// `WorldEvent.msg`).
+/// One fixture per `hetpatrol_msgs` message.
 #[test]
 fn hetpatrol_messages_match_rclpy_bytes() {
-    let sample = WaterSample {
-        header: header("map"),
-        agent_id: "asv_0".into(),
-        row: 42,
-        col: 32,
-        position: Point {
-            x: 160.0,
-            y: 70.0,
-            z: 0.0,
-        },
-        value: 0.75,
-        sequence: 7,
-    };
-    assert_golden(&sample, golden!("hetpatrol_msgs__WaterSample"));
+    assert_golden(
+        &water_sample(-25.3, -57.1),
+        golden!("hetpatrol_msgs__WaterSample"),
+    );
 
     let snapshot = DroneSnapshot {
         header: header("map"),
@@ -452,47 +515,55 @@ fn hetpatrol_messages_match_rclpy_bytes() {
         mean_asv_idleness: 0.875,
         mean_total_idleness: 0.75,
         weighted_idleness: 0.375,
+        asvs_online: 3,
+        drones_online: 1,
         estimate_mse: 0.0625,
         estimate_rmse: 0.25,
         estimate_w_rmse: f32::NAN,
     };
     assert_golden(&metrics, golden!("hetpatrol_msgs__FleetMetrics"));
 
-    let asv = AsvCommand {
+    let claim = GoalClaim {
         header: header("map"),
         agent_id: "asv_1".into(),
-        action: 3,
+        goal: Point {
+            x: 412.5,
+            y: 82.5,
+            z: 0.0,
+        },
+        latitude: -25.36,
+        longitude: -57.35,
         promised_reward: 2.5,
     };
-    assert_golden(&asv, golden!("hetpatrol_msgs__AsvCommand"));
+    assert_golden(&claim, golden!("hetpatrol_msgs__GoalClaim"));
 
-    let drone = DroneCommand {
+    let tick = LockstepTick {
         header: header("map"),
-        agent_id: "drone_0".into(),
-        target_row: 10,
-        target_col: 20,
+        agent_ids: vec!["asv_0".into(), "drone_0".into()],
+        next_sequence: vec![12, 3],
     };
-    assert_golden(&drone, golden!("hetpatrol_msgs__DroneCommand"));
+    assert_golden(&tick, golden!("hetpatrol_msgs__LockstepTick"));
+
+    let datum = MapDatum {
+        header: header("map"),
+        latitude: -25.37,
+        longitude: -57.37,
+        altitude: 64.0,
+        cell_size_m: 165.0,
+        rotation: 0.25,
+        rows: 95,
+        cols: 40,
+        georeferenced: true,
+    };
+    assert_golden(&datum, golden!("hetpatrol_msgs__MapDatum"));
 }
 
 #[test]
 fn a_swapped_value_is_caught() {
-    let sample = |row, col| WaterSample {
-        header: header("map"),
-        agent_id: "asv_0".into(),
-        row,
-        col,
-        position: Point {
-            x: 160.0,
-            y: 70.0,
-            z: 0.0,
-        },
-        value: 0.75,
-        sequence: 7,
-    };
     let golden = golden!("hetpatrol_msgs__WaterSample");
-    assert!(compare_golden(&sample(42, 32), golden).is_ok());
-    assert!(compare_golden(&sample(32, 42), golden).is_err());
+    assert!(compare_golden(&water_sample(-25.3, -57.1), golden).is_ok());
+    assert!(compare_golden(&water_sample(-57.1, -25.3), golden).is_err());
+    assert!(compare_golden(&water_sample(f64::NAN, f64::NAN), golden).is_err());
     // A struct with one field fewer no longer lines up.
     assert!(compare_golden(&header("map"), golden).is_err());
 }

@@ -145,10 +145,36 @@ pub enum MsgError {
         /// The frame found.
         found: String,
     },
-    /// An ASV action outside the eight headings.
-    #[error("action is {0}, expected 0..=7")]
-    Action(u8),
-    /// A `WorldEvent` whose arrays disagree in length; names the group that does not fit.
-    #[error("world event arrays disagree: {0}")]
-    WorldEventArrays(&'static str),
+    /// A relative name asked of a topic that is global, not one per vehicle.
+    #[error("topic {0:?} is global, it has no per-vehicle name")]
+    NotVehicleTopic(&'static str),
+    /// A WGS-84 position that is half given (one of latitude and longitude NaN, the other not)
+    /// or outside |latitude| <= 90°, |longitude| <= 180°.
+    #[error(
+        "latitude {latitude}, longitude {longitude} is no WGS-84 position: expected both NaN \
+         (where allowed) or |latitude| <= 90 and |longitude| <= 180"
+    )]
+    LatLon {
+        /// Latitude found (degrees).
+        latitude: f64,
+        /// Longitude found (degrees).
+        longitude: f64,
+    },
+    /// A map datum too close to a pole for a tangent-plane map.
+    #[error("map datum latitude is {0}, expected |latitude| <= 80")]
+    DatumLatitude(f64),
+    /// A grid cell size that is not a positive number of metres.
+    #[error("cell_size_m is {0}, expected a positive finite length")]
+    CellSize(f64),
+    /// A grid without cells.
+    #[error("a {rows}x{cols} grid has no cells")]
+    EmptyGrid {
+        /// Rows declared.
+        rows: u32,
+        /// Columns declared.
+        cols: u32,
+    },
+    /// The same agent id twice in a list that has one entry per agent.
+    #[error("agent id {0:?} is listed twice")]
+    DuplicateAgentId(String),
 }

@@ -1,19 +1,15 @@
 /*!
-`geometry_msgs`: points and poses in the `map` frame.
+`geometry_msgs`: points, poses and transforms in the `map` frame.
 
 Positions are metres in ENU (x east, y north, z up, REP-103); orientations are quaternions with
-yaw counter-clockwise from east, not a compass heading.
+yaw counter-clockwise from east, not a compass heading. [`TransformStamped`] is what `/tf`
+carries (inside `tf2_msgs/TFMessage`): the pose of `child_frame_id` in `header.frame_id`.
 */
 
 use serde::{Deserialize, Serialize};
 
 use crate::ros_type;
 use crate::std_msgs::Header;
-
-/// A vehicle's pose in the `map` frame, [`PoseStamped`], relative to the vehicle's namespace
-/// (`/asv_0/pose`, `/drone_0/pose`). Published on every move by the vehicle, or by the world for
-/// simulated ones. Reliable, volatile; subscribers may be best effort.
-pub const POSE_TOPIC: &str = "pose";
 
 /// A point in space.
 ///
@@ -100,7 +96,64 @@ pub struct PoseStamped {
     pub pose: Pose,
 }
 
-ros_type!("geometry_msgs": Point, Quaternion, Pose, PoseStamped);
+/// A free vector (a translation, a velocity).
+///
+/// Mirrors `geometry_msgs/msg/Vector3.msg`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Default)]
+pub struct Vector3 {
+    /// x component.
+    pub x: f64,
+    /// y component.
+    pub y: f64,
+    /// z component.
+    pub z: f64,
+}
+
+/// A rigid transform: the child frame's origin and orientation in the parent frame.
+///
+/// Mirrors `geometry_msgs/msg/Transform.msg`. The default is the identity.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Default)]
+pub struct Transform {
+    /// Translation (m).
+    pub translation: Vector3,
+    /// Rotation.
+    pub rotation: Quaternion,
+}
+
+impl Transform {
+    /// No translation, no rotation.
+    pub const IDENTITY: Transform = Transform {
+        translation: Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        },
+        rotation: Quaternion::IDENTITY,
+    };
+}
+
+/// A transform from `header.frame_id` (parent) to `child_frame_id`, at `header.stamp`.
+///
+/// Mirrors `geometry_msgs/msg/TransformStamped.msg`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+pub struct TransformStamped {
+    /// Stamp and parent frame (`map` for vehicle poses).
+    pub header: Header,
+    /// The child frame, e.g. `asv_0/base_link`.
+    pub child_frame_id: String,
+    /// The child frame's pose in the parent frame.
+    pub transform: Transform,
+}
+
+ros_type!(
+    "geometry_msgs": Point,
+    Quaternion,
+    Pose,
+    PoseStamped,
+    Vector3,
+    Transform,
+    TransformStamped,
+);
 
 #[cfg(test)]
 mod tests {
@@ -110,6 +163,7 @@ mod tests {
     fn default_quaternion_is_identity() {
         assert_eq!(Quaternion::default(), Quaternion::IDENTITY);
         assert_eq!(Pose::default().orientation.w, 1.0);
+        assert_eq!(Transform::default(), Transform::IDENTITY);
     }
 
     #[test]

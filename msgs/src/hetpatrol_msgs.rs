@@ -1,17 +1,19 @@
 /*!
 `hetpatrol_msgs`: the suite's own interface package.
 
-These types carry what no standard message does: samples and snapshots tied to grid cells,
-the planners' commands, and the coordinator's rewards and metrics. The same package exists for
-ROS 2 under `msgs/ros/hetpatrol_msgs/` (`colcon build --packages-select hetpatrol_msgs`), so
-rclpy and rclcpp peers, `ros2 topic echo` and rosbag2 can decode them once it is built. The
-unit tests below parse those `.msg` files and check every struct against them, field by field
-and type by type.
+These types carry what no standard message does: water samples and drone snapshots, the
+planners' goal claims, the coordinator's rewards and metrics, the world's lockstep ticks and the
+map datum. The same package exists for ROS 2 under `msgs/ros/hetpatrol_msgs/`
+(`colcon build --packages-select hetpatrol_msgs`), so rclpy and rclcpp peers, `ros2 topic echo`
+and rosbag2 can decode them once it is built. The unit tests below parse those `.msg` files and
+check every struct against them, field by field and type by type.
 
-Every message has a `std_msgs/Header` in frame `map` and an `agent_id` that is also the vehicle's
-namespace (`asv_0`, `drone_0`), so a message read from a bag or a merged stream still says whose
-it is. Validators check everything a receiver can check without the grid; the
-`validate_in_grid` variants add the grid bounds.
+Every message has a `std_msgs/Header`, in frame `map` except for [`WaterSample`], whose frame is
+the one its `position` is given in (the receiver resolves it). Messages about one vehicle carry
+an `agent_id` that is also the vehicle's namespace (`asv_0`, `drone_0`), so a message read from
+a bag or a merged stream still says whose it is. WGS-84 positions are degrees, with NaN for
+"not given" where a message allows that. Validators check everything a receiver can check
+without the grid; [`DroneSnapshot::validate_in_grid`] adds the grid bounds.
 */
 
 use serde::{Deserialize, Serialize};
@@ -21,51 +23,24 @@ use crate::std_msgs::{Header, FRAME_MAP};
 use crate::topics::validate_agent_id;
 use crate::{check_all_finite, check_finite, ros_type, MsgError};
 
-/// Water samples of one ASV, [`WaterSample`], relative to its namespace
-/// (`/asv_0/water_sample`). Reliable publisher, best-effort tolerant subscribers.
-pub const WATER_SAMPLE_TOPIC: &str = "water_sample";
-
-/// Filtered camera snapshots of one drone, [`DroneSnapshot`], relative to its namespace
-/// (`/drone_0/snapshot`). Reliable publisher, best-effort tolerant subscribers.
-pub const SNAPSHOT_TOPIC: &str = "snapshot";
-
-/// Raw camera captures of one drone, [`DroneSnapshot`] with filter `nonoise`, relative to its
-/// namespace (`/drone_0/capture`). In simulation the world publishes them and the drone's
-/// camera node filters them into [`SNAPSHOT_TOPIC`]. Sensor QoS.
-pub const CAPTURE_TOPIC: &str = "capture";
-
-/// Commands to one vehicle, relative to its namespace: [`AsvCommand`] on `/asv_k/command`,
-/// [`DroneCommand`] on `/drone_k/command`. Reliable, transient-local, keep-last 1: only the
-/// newest command matters, but it must arrive, since the world waits for it (lockstep).
-pub const COMMAND_TOPIC: &str = "command";
-
-/// Rewards credited to one vehicle, [`AgentReward`], relative to its namespace
-/// (`/asv_0/reward`). Published by the coordinator; reliable, volatile.
-pub const REWARD_TOPIC: &str = "reward";
-
-/// Fleet metrics after every event, [`FleetMetrics`]. Published by the coordinator; reliable,
-/// transient-local, keep-last 1 (command QoS: the world waits for them in lockstep).
-pub const FLEET_METRICS_TOPIC: &str = "/fleet/metrics";
-
-/// The simulated world's state after every event, [`WorldEvent`]. Published by the world
-/// (simulation only); reliable, transient-local, keep-last 1 (map QoS).
-pub const WORLD_EVENT_TOPIC: &str = "/world/event";
-
-/// One water-quality sample taken by an ASV at its grid cell.
+/// One water-quality sample taken by an ASV.
 ///
-/// Mirrors `hetpatrol_msgs/msg/WaterSample.msg`.
-#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+/// Mirrors `hetpatrol_msgs/msg/WaterSample.msg`. The sample says where it was taken, not in
+/// which cell: the receiver derives the cell. The place is `latitude`/`longitude` when both are
+/// given, else `position` in `header.frame_id`. [`Default`] gives neither (both NaN), so two
+/// defaults do not compare equal.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct WaterSample {
-    /// Sim time of the measurement; frame `map`.
+    /// When the sample was taken; the frame of `position`, normally `map`.
     pub header: Header,
     /// Vehicle that took it, also its namespace, e.g. `asv_0`.
     pub agent_id: String,
-    /// Grid row of the sample.
-    pub row: i32,
-    /// Grid column of the sample.
-    pub col: i32,
-    /// Where it was taken, in the map frame (ENU, m).
+    /// Where it was taken, in `header.frame_id` (m); used when `latitude`/`longitude` are NaN.
     pub position: Point,
+    /// WGS-84 latitude of where it was taken (degrees); NaN when not given.
+    pub latitude: f64,
+    /// WGS-84 longitude of where it was taken (degrees); NaN when not given.
+    pub longitude: f64,
     /// Normalised measurement, nominally `0..=1`.
     pub value: f32,
     /// Per-agent counter, +1 per sample, so gaps show lost samples.
@@ -119,11 +94,11 @@ pub struct AgentReward {
 /// compare equal.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 pub struct FleetMetrics {
-    /// Sim time of the event; frame `map`.
+    /// Time of the event; frame `map`.
     pub header: Header,
     /// Event just completed.
     pub event_index: u64,
-    /// Sim time in ASV cell units, as the world keeps it.
+    /// Seconds since the start (sim time) or of the run (wall time).
     pub sim_time: f64,
     /// Fraction of water cells ever visited.
     pub coverage: f32,
@@ -133,6 +108,10 @@ pub struct FleetMetrics {
     pub mean_total_idleness: f32,
     /// Σ w·importance / |water| (thesis eq. 3).
     pub weighted_idleness: f32,
+    /// ASVs the coordinator currently counts.
+    pub asvs_online: u32,
+    /// Drones the coordinator currently counts.
+    pub drones_online: u32,
     /// MSE of the estimate over water cells; NaN when unknown.
     pub estimate_mse: f32,
     /// RMSE of the estimate; NaN when unknown.
@@ -141,76 +120,73 @@ pub struct FleetMetrics {
     pub estimate_w_rmse: f32,
 }
 
-/// The next move of one ASV.
+/// A planner's current goal and the reward it promises, on `/fleet/claims`.
 ///
-/// Mirrors `hetpatrol_msgs/msg/AsvCommand.msg`.
+/// Mirrors `hetpatrol_msgs/msg/GoalClaim.msg`. Every planner publishes one when it decides and
+/// republishes it every second, so the claim doubles as the planner's heartbeat.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
-pub struct AsvCommand {
-    /// Sim time the decision was made for; frame `map`.
+pub struct GoalClaim {
+    /// The state the decision was made for; frame `map`.
     pub header: Header,
-    /// Vehicle commanded.
+    /// Vehicle whose planner claims the goal.
     pub agent_id: String,
-    /// Heading `a`: `a·45°`, 0 towards +row, 2 towards +col (SYSTEM.md §3).
-    pub action: u8,
-    /// Reward the planner expects; collisions are arbitrated in its favour.
+    /// The goal in the `map` frame (m).
+    pub goal: Point,
+    /// The goal's WGS-84 latitude (degrees).
+    pub latitude: f64,
+    /// The goal's WGS-84 longitude (degrees).
+    pub longitude: f64,
+    /// Reward the planner expects there; conflicting claims are arbitrated in its favour.
     pub promised_reward: f64,
 }
 
-/// The next waypoint of one drone.
+/// The world's end-of-state marker in lockstep simulation, on `/lockstep/tick`.
 ///
-/// Mirrors `hetpatrol_msgs/msg/DroneCommand.msg`.
+/// Mirrors `hetpatrol_msgs/msg/LockstepTick.msg`. Published after all messages of one state. It
+/// carries no positions and no waiting flags: a node compares what it has received with
+/// `next_sequence` to know that the state's data is complete.
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
-pub struct DroneCommand {
-    /// Sim time the decision was made for; frame `map`.
+pub struct LockstepTick {
+    /// The state (its sim time); frame `map`.
     pub header: Header,
-    /// Vehicle commanded.
-    pub agent_id: String,
-    /// Grid row to fly to.
-    pub target_row: i32,
-    /// Grid column to fly to.
-    pub target_col: i32,
+    /// Every agent of the run.
+    pub agent_ids: Vec<String>,
+    /// Per agent, same order: data messages (ASV water samples, drone captures) the world has
+    /// published for it so far. Sequences count from 0, so this is also the `sequence` its next
+    /// data message will carry.
+    pub next_sequence: Vec<u32>,
 }
 
-/// The simulated world's state after one event: the simulation's lockstep bookkeeping.
+/// Where the grid lies on Earth, latched on `/map/datum`.
 ///
-/// The world publishes it for the initial state (`event_count = 0`) and after every event:
-/// where every vehicle is, who acted, how many samples each ASV took, and who owes a command.
-/// Every message of one event carries the event's stamp (`header.stamp`, sim time), so
-/// receivers match data to events by stamp, never by arrival order.
-///
-/// Mirrors `hetpatrol_msgs/msg/WorldEvent.msg`.
+/// Mirrors `hetpatrol_msgs/msg/MapDatum.msg`, whose comments define the conventions: `map` is ENU
+/// (metres), the plane tangent to WGS-84 at the origin `latitude`/`longitude`, which is the
+/// grid's south-west corner (the outer corner of cell `(rows − 1, 0)`); cell `(row, col)` is
+/// centred at
+/// `x = (col + 0.5)·cell_size_m`, `y = (rows − row − 0.5)·cell_size_m` (row 0 the north row)
+/// when `rotation` is 0, and turned by `rotation` about the origin otherwise
+/// ([`MapDatum::cell_centre`]).
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
-pub struct WorldEvent {
-    /// Sim time of the state; frame `map`.
+pub struct MapDatum {
+    /// Stamp of the map; frame `map`.
     pub header: Header,
-    /// Events run so far; 0 = the initial state.
-    pub event_count: u64,
-    /// Sim time in ASV cell units.
-    pub sim_time: f64,
-    /// The ASV fleet moved in this event.
-    pub asv_moved: bool,
-    /// Every ASV's row after the event, by ASV id.
-    pub asv_rows: Vec<i32>,
-    /// Every ASV's column after the event, by ASV id.
-    pub asv_cols: Vec<i32>,
-    /// Samples each ASV took in this event (0 when not moved).
-    pub asv_samples: Vec<u32>,
-    /// Rows of the sampled cells, ASV by ASV, in sampling order.
-    pub sample_rows: Vec<i32>,
-    /// Columns of the sampled cells, same order.
-    pub sample_cols: Vec<i32>,
-    /// The ASV fleet owes its next commands.
-    pub asv_waiting: bool,
-    /// Every drone's row (its last photo), by drone id.
-    pub drone_rows: Vec<i32>,
-    /// Every drone's column, by drone id.
-    pub drone_cols: Vec<i32>,
-    /// Drone `k` photographed in this event.
-    pub drone_captured: Vec<bool>,
-    /// Drone `k` owes its next command.
-    pub drone_waiting: Vec<bool>,
-    /// The run ends with this state.
-    pub done: bool,
+    /// WGS-84 latitude of the `map` origin (degrees).
+    pub latitude: f64,
+    /// WGS-84 longitude of the `map` origin (degrees).
+    pub longitude: f64,
+    /// Height of the lake surface (m); 0 when unknown.
+    pub altitude: f64,
+    /// Side of a square cell (m).
+    pub cell_size_m: f64,
+    /// Yaw of the grid's column axis from east (rad, counter-clockwise); 0: columns run east,
+    /// rows run south.
+    pub rotation: f64,
+    /// Rows of the grid.
+    pub rows: u32,
+    /// Columns of the grid.
+    pub cols: u32,
+    /// False for a map that is not on Earth (a text map placed at 0°, 0°).
+    pub georeferenced: bool,
 }
 
 ros_type!(
@@ -218,10 +194,25 @@ ros_type!(
     DroneSnapshot,
     AgentReward,
     FleetMetrics,
-    AsvCommand,
-    DroneCommand,
-    WorldEvent,
+    GoalClaim,
+    LockstepTick,
+    MapDatum,
 );
+
+impl Default for WaterSample {
+    /// An empty sample without latitude/longitude (both NaN).
+    fn default() -> Self {
+        WaterSample {
+            header: Header::default(),
+            agent_id: String::new(),
+            position: Point::default(),
+            latitude: f64::NAN,
+            longitude: f64::NAN,
+            value: 0.0,
+            sequence: 0,
+        }
+    }
+}
 
 impl Default for FleetMetrics {
     fn default() -> Self {
@@ -233,6 +224,8 @@ impl Default for FleetMetrics {
             mean_asv_idleness: 0.0,
             mean_total_idleness: 0.0,
             weighted_idleness: 0.0,
+            asvs_online: 0,
+            drones_online: 0,
             estimate_mse: f32::NAN,
             estimate_rmse: f32::NAN,
             estimate_w_rmse: f32::NAN,
@@ -280,31 +273,62 @@ fn check_unit(field: &'static str, value: f32) -> Result<(), MsgError> {
     }
 }
 
+/// Checks a point's three coordinates, naming the field as `prefix.x` and so on.
+fn check_point(fields: [&'static str; 3], p: &Point) -> Result<(), MsgError> {
+    check_finite(fields[0], p.x)?;
+    check_finite(fields[1], p.y)?;
+    check_finite(fields[2], p.z)
+}
+
+/// A WGS-84 position that must be given: both finite, |lat| <= 90, |lon| <= 180.
+fn check_lat_lon(latitude: f64, longitude: f64) -> Result<(), MsgError> {
+    check_finite("latitude", latitude)?;
+    check_finite("longitude", longitude)?;
+    if latitude.abs() <= 90.0 && longitude.abs() <= 180.0 {
+        Ok(())
+    } else {
+        Err(MsgError::LatLon {
+            latitude,
+            longitude,
+        })
+    }
+}
+
 impl WaterSample {
-    /// Checks frame, stamp, agent id, a non-negative cell and finite position and value.
-    ///
-    /// The value's `0..=1` range is a convention, not checked: a real probe may read slightly
-    /// outside it, and clamping is the consumer's choice.
-    ///
-    /// # Errors
-    /// The first problem found, as a [`MsgError`].
-    pub fn validate(&self) -> Result<(), MsgError> {
-        self.header.validate_in(FRAME_MAP)?;
-        validate_agent_id(&self.agent_id)?;
-        check_cell("row", self.row, "col", self.col)?;
-        check_finite("position.x", self.position.x)?;
-        check_finite("position.y", self.position.y)?;
-        check_finite("position.z", self.position.z)?;
-        check_finite("value", f64::from(self.value))
+    /// The WGS-84 position `(latitude, longitude)` when the sample gives one, `None` when both
+    /// are NaN (then `position` says where). Run [`WaterSample::validate`] first: a half-given
+    /// pair counts as given here.
+    pub fn lat_lon(&self) -> Option<(f64, f64)> {
+        if self.latitude.is_nan() && self.longitude.is_nan() {
+            None
+        } else {
+            Some((self.latitude, self.longitude))
+        }
     }
 
-    /// [`WaterSample::validate`], and the cell lies on a `rows`×`cols` grid.
+    /// Checks stamp, agent id, a finite value and position, and latitude/longitude: both NaN,
+    /// or both finite with |latitude| <= 90 and |longitude| <= 180.
+    ///
+    /// The frame is not checked: the receiver resolves `header.frame_id`. The value's `0..=1`
+    /// range is a convention, not checked either: a real probe may read slightly outside it,
+    /// and clamping is the consumer's choice.
     ///
     /// # Errors
-    /// The first problem found, as a [`MsgError`].
-    pub fn validate_in_grid(&self, rows: usize, cols: usize) -> Result<(), MsgError> {
-        self.validate()?;
-        check_in_grid(self.row, self.col, rows, cols)
+    /// The first problem found, as a [`MsgError`]; [`MsgError::LatLon`] for a half-given or
+    /// out-of-range latitude/longitude.
+    pub fn validate(&self) -> Result<(), MsgError> {
+        self.header.stamp.validate()?;
+        validate_agent_id(&self.agent_id)?;
+        check_finite("value", f64::from(self.value))?;
+        check_point(["position.x", "position.y", "position.z"], &self.position)?;
+        match (self.latitude.is_nan(), self.longitude.is_nan()) {
+            (true, true) => Ok(()),
+            (false, false) => check_lat_lon(self.latitude, self.longitude),
+            _ => Err(MsgError::LatLon {
+                latitude: self.latitude,
+                longitude: self.longitude,
+            }),
+        }
     }
 }
 
@@ -410,83 +434,115 @@ impl FleetMetrics {
     }
 }
 
-impl AsvCommand {
-    /// Number of headings, as in the `.msg` constant.
-    pub const NUM_ACTIONS: u8 = 8;
-    /// The `action` that means "hold position and sample where you are" (the planner found no
-    /// free neighbour), as in the `.msg` constant. Not a heading: [`AsvCommand::validate`]
-    /// accepts headings only, so a receiver that takes holds checks for this value first.
-    pub const ACTION_HOLD: u8 = 8;
-
-    /// Checks frame, stamp, agent id, an action below [`AsvCommand::NUM_ACTIONS`] and a finite
-    /// promised reward.
+impl GoalClaim {
+    /// Checks frame, stamp, agent id, a finite goal and promised reward, and a goal
+    /// latitude/longitude in range.
     ///
     /// # Errors
     /// The first problem found, as a [`MsgError`].
     pub fn validate(&self) -> Result<(), MsgError> {
         self.header.validate_in(FRAME_MAP)?;
         validate_agent_id(&self.agent_id)?;
-        if self.action >= Self::NUM_ACTIONS {
-            return Err(MsgError::Action(self.action));
-        }
+        check_point(["goal.x", "goal.y", "goal.z"], &self.goal)?;
+        check_lat_lon(self.latitude, self.longitude)?;
         check_finite("promised_reward", self.promised_reward)
     }
 }
 
-impl DroneCommand {
-    /// Checks frame, stamp, agent id and a non-negative target.
+impl LockstepTick {
+    /// The `next_sequence` of `agent_id`, `None` when the tick does not list it.
+    pub fn next_sequence_of(&self, agent_id: &str) -> Option<u32> {
+        let index = self.agent_ids.iter().position(|id| id == agent_id)?;
+        self.next_sequence.get(index).copied()
+    }
+
+    /// Checks frame, stamp, one `next_sequence` per agent, valid agent ids and no id twice.
     ///
     /// # Errors
     /// The first problem found, as a [`MsgError`].
     pub fn validate(&self) -> Result<(), MsgError> {
         self.header.validate_in(FRAME_MAP)?;
-        validate_agent_id(&self.agent_id)?;
-        check_cell("target_row", self.target_row, "target_col", self.target_col)
-    }
-
-    /// [`DroneCommand::validate`], and the target lies on a `rows`×`cols` grid.
-    ///
-    /// # Errors
-    /// The first problem found, as a [`MsgError`].
-    pub fn validate_in_grid(&self, rows: usize, cols: usize) -> Result<(), MsgError> {
-        self.validate()?;
-        check_in_grid(self.target_row, self.target_col, rows, cols)
+        if self.next_sequence.len() != self.agent_ids.len() {
+            return Err(MsgError::Length {
+                field: "next_sequence",
+                expected: self.agent_ids.len() as u64,
+                found: self.next_sequence.len(),
+            });
+        }
+        for (i, id) in self.agent_ids.iter().enumerate() {
+            validate_agent_id(id)?;
+            if self.agent_ids[..i].contains(id) {
+                return Err(MsgError::DuplicateAgentId(id.clone()));
+            }
+        }
+        Ok(())
     }
 }
 
-impl WorldEvent {
-    /// Number of ASVs.
-    pub fn asvs(&self) -> usize {
-        self.asv_rows.len()
-    }
+impl MapDatum {
+    /// Largest |latitude| of a datum: a single tangent plane near a pole has no useful east.
+    pub const MAX_ABS_LATITUDE: f64 = 80.0;
 
-    /// Number of drones.
-    pub fn drones(&self) -> usize {
-        self.drone_rows.len()
-    }
-
-    /// Checks that the arrays agree with each other: one entry per ASV in `asv_*`,
-    /// `sum(asv_samples)` in `sample_*`, one per drone in `drone_*`.
+    /// Checks frame, stamp, finite values, a WGS-84 origin within
+    /// [`MapDatum::MAX_ABS_LATITUDE`], a positive cell size and at least one row and column.
     ///
     /// # Errors
-    /// [`MsgError::WorldEventArrays`] naming the first group of arrays that does not fit.
-    pub fn check(&self) -> Result<(), MsgError> {
-        let n = self.asv_rows.len();
-        if self.asv_cols.len() != n || self.asv_samples.len() != n {
-            return Err(MsgError::WorldEventArrays("asv_*"));
+    /// The first problem found, as a [`MsgError`].
+    pub fn validate(&self) -> Result<(), MsgError> {
+        self.header.validate_in(FRAME_MAP)?;
+        check_lat_lon(self.latitude, self.longitude)?;
+        if self.latitude.abs() > Self::MAX_ABS_LATITUDE {
+            return Err(MsgError::DatumLatitude(self.latitude));
         }
-        let samples: u64 = self.asv_samples.iter().map(|&s| u64::from(s)).sum();
-        if self.sample_rows.len() as u64 != samples || self.sample_cols.len() as u64 != samples {
-            return Err(MsgError::WorldEventArrays("sample_*"));
+        check_finite("altitude", self.altitude)?;
+        check_finite("rotation", self.rotation)?;
+        if !(self.cell_size_m.is_finite() && self.cell_size_m > 0.0) {
+            return Err(MsgError::CellSize(self.cell_size_m));
         }
-        let d = self.drone_rows.len();
-        if self.drone_cols.len() != d
-            || self.drone_captured.len() != d
-            || self.drone_waiting.len() != d
-        {
-            return Err(MsgError::WorldEventArrays("drone_*"));
+        if self.rows == 0 || self.cols == 0 {
+            return Err(MsgError::EmptyGrid {
+                rows: self.rows,
+                cols: self.cols,
+            });
         }
         Ok(())
+    }
+
+    /// The `map`-frame centre of cell `(row, col)` (z = 0), by the `.msg` convention. Rows and
+    /// columns past the grid give points past its edge.
+    pub fn cell_centre(&self, row: u32, col: u32) -> Point {
+        let s = self.cell_size_m;
+        let along_cols = (f64::from(col) + 0.5) * s;
+        let along_rows = (f64::from(self.rows) - f64::from(row) - 0.5) * s;
+        let (sin, cos) = self.rotation.sin_cos();
+        Point {
+            x: along_cols * cos - along_rows * sin,
+            y: along_cols * sin + along_rows * cos,
+            z: 0.0,
+        }
+    }
+
+    /// The cell `(row, col)` containing the `map`-frame point `(x, y)`, `None` off the grid, for
+    /// non-finite input, or for a datum that [`MapDatum::validate`] rejects. Cells are
+    /// half-open: a point on the line between two cells belongs to the one with the larger
+    /// column, or the smaller row.
+    pub fn cell_at(&self, x: f64, y: f64) -> Option<(u32, u32)> {
+        let s = self.cell_size_m;
+        if !(x.is_finite() && y.is_finite() && s.is_finite() && s > 0.0) {
+            return None;
+        }
+        // Undo the rotation: the grid-aligned coordinates of the point.
+        let (sin, cos) = self.rotation.sin_cos();
+        let along_cols = x * cos + y * sin;
+        let along_rows = -x * sin + y * cos;
+        let col = (along_cols / s).floor();
+        let from_south = (along_rows / s).floor();
+        let (rows, cols) = (f64::from(self.rows), f64::from(self.cols));
+        if !((0.0..cols).contains(&col) && (0.0..rows).contains(&from_south)) {
+            return None;
+        }
+        // Both are integral and inside u32's range, so the casts are exact.
+        Some(((rows - 1.0 - from_south) as u32, col as u32))
     }
 }
 

@@ -14,34 +14,41 @@
 //! |---|---|
 //! | [`builtin_interfaces`] | [`Time`](builtin_interfaces::Time), [`Duration`](builtin_interfaces::Duration) |
 //! | [`std_msgs`] | [`Header`](std_msgs::Header), [`Float32MultiArray`](std_msgs::Float32MultiArray) and its layout |
-//! | [`geometry_msgs`] | [`Point`](geometry_msgs::Point), [`Quaternion`](geometry_msgs::Quaternion), [`Pose`](geometry_msgs::Pose), [`PoseStamped`](geometry_msgs::PoseStamped) |
+//! | [`geometry_msgs`] | [`Point`](geometry_msgs::Point), [`Quaternion`](geometry_msgs::Quaternion), [`Pose`](geometry_msgs::Pose), [`PoseStamped`](geometry_msgs::PoseStamped), [`Vector3`](geometry_msgs::Vector3), [`Transform`](geometry_msgs::Transform), [`TransformStamped`](geometry_msgs::TransformStamped) |
 //! | [`nav_msgs`] | [`MapMetaData`](nav_msgs::MapMetaData), [`OccupancyGrid`](nav_msgs::OccupancyGrid) |
 //! | [`sensor_msgs`] | [`NavSatStatus`](sensor_msgs::NavSatStatus), [`NavSatFix`](sensor_msgs::NavSatFix), [`Image`](sensor_msgs::Image) |
 //! | [`rosgraph_msgs`] | [`Clock`](rosgraph_msgs::Clock) |
-//! | [`hetpatrol_msgs`] | our own package: samples, snapshots, commands, rewards, metrics, world events |
+//! | [`tf2_msgs`] | [`TFMessage`](tf2_msgs::TFMessage) |
+//! | [`mavros_msgs`] | [`GlobalPositionTarget`](mavros_msgs::GlobalPositionTarget) (the MAVROS bridge's setpoint) |
+//! | [`hetpatrol_msgs`] | our own package: [`WaterSample`](hetpatrol_msgs::WaterSample), [`DroneSnapshot`](hetpatrol_msgs::DroneSnapshot), [`GoalClaim`](hetpatrol_msgs::GoalClaim), [`AgentReward`](hetpatrol_msgs::AgentReward), [`FleetMetrics`](hetpatrol_msgs::FleetMetrics), [`LockstepTick`](hetpatrol_msgs::LockstepTick), [`MapDatum`](hetpatrol_msgs::MapDatum) |
 //!
 //! The standard types are what external tools can decode without building anything, so
-//! externally interesting data (maps, estimates, poses) travels on them. The `hetpatrol_msgs`
-//! package is also a real ROS 2 interface package under `msgs/ros/hetpatrol_msgs/`; its unit
-//! tests parse those `.msg` files and compare them field by field with the Rust structs, so the
-//! two cannot drift apart.
+//! externally interesting data (maps, estimates, poses, transforms) travels on them. The
+//! `hetpatrol_msgs` package is also a real ROS 2 interface package under
+//! `msgs/ros/hetpatrol_msgs/`; its unit tests parse those `.msg` files and compare them field by
+//! field with the Rust structs, so the two cannot drift apart. `msgs/ros/` also holds
+//! wire-compatible `tf2_msgs` and `mavros_msgs` packages for the rclpy test peer (neither is on
+//! PyPI); the standard structs are checked against their upstream definitions.
 //!
 //! Each message implements [`RosType`], which gives the package and type name that a node shell
 //! passes to `ros2_client::MessageTypeName::new(pkg, name)`. This crate does not depend on
 //! ros2-client, so node cores and tools can use the messages without pulling in DDS.
 //!
-//! Topic names are `const`s next to the struct they carry; [`topics`] lists them all with their
-//! QoS class and has the helpers for per-vehicle names (`/asv_0/water_sample`).
+//! Every topic is a typed [`Topic`](topics::Topic) constant in [`topics`], the one owner of
+//! topic names: name, message type, scope and QoS class together, with the helpers for
+//! per-vehicle names (`topics::WATER_SAMPLE.for_agent("asv_0")` is `/asv_0/water_sample`).
 //!
 //! Incoming messages are checked at the edge with the `validate`/`grid_shape` helpers, which
 //! return a [`MsgError`] naming the offending value instead of panicking.
 //!
 //! ```
-//! use hetpatrol_msgs::{std_msgs::Float32MultiArray, RosType};
+//! use hetpatrol_msgs::{std_msgs::Float32MultiArray, topics, RosType};
 //!
 //! let grid = Float32MultiArray::grid(2, 3, vec![0.0, 0.1, 0.2, 0.3, 0.4, 0.5])?;
 //! assert_eq!(grid.grid_shape()?, (2, 3));
 //! assert_eq!(Float32MultiArray::type_name(), "std_msgs/msg/Float32MultiArray");
+//! assert_eq!(topics::IMPORTANCE_ESTIMATE.type_name(), Float32MultiArray::type_name());
+//! assert_eq!(topics::POSE.for_agent("asv_0")?, "/asv_0/pose");
 //! # Ok::<(), hetpatrol_msgs::MsgError>(())
 //! ```
 
@@ -53,14 +60,18 @@ pub mod builtin_interfaces;
 mod error;
 pub mod geometry_msgs;
 pub mod hetpatrol_msgs;
+pub mod mavros_msgs;
 pub mod nav_msgs;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;
+pub mod tf2_msgs;
 pub mod topics;
 
 #[cfg(test)]
 mod cdr_golden;
+#[cfg(test)]
+mod ros_packages;
 #[cfg(test)]
 mod schema;
 #[cfg(test)]

@@ -2,9 +2,13 @@
 `nav_msgs`: the lake as an occupancy grid, for navigation and for rviz2.
 
 `data` is row-major from cell (0, 0) at `info.origin`, x (width) fastest. Values are 0..=100
-with −1 for unknown. Two topics use it: the navigation map ([`MAP_TOPIC`]: water free, land
-occupied) and a lossy visual twin of the importance estimate ([`IMPORTANCE_ESTIMATE_GRID_TOPIC`]:
-importance × 100, land unknown) that rviz2 shows without plugins.
+with −1 for unknown. Two topics use it: the navigation map ([`topics::MAP`]: water
+[`OCCUPANCY_FREE`], land and outside [`OCCUPANCY_OCCUPIED`]) and a lossy visual twin of the
+importance estimate ([`topics::IMPORTANCE_ESTIMATE_GRID`]: `round(100 × importance)` on water,
+see [`occupancy_from_fraction`], land [`OCCUPANCY_UNKNOWN`]) that rviz2 shows without plugins.
+
+[`topics::MAP`]: crate::topics::MAP
+[`topics::IMPORTANCE_ESTIMATE_GRID`]: crate::topics::IMPORTANCE_ESTIMATE_GRID
 */
 
 use serde::{Deserialize, Serialize};
@@ -13,16 +17,6 @@ use crate::builtin_interfaces::Time;
 use crate::geometry_msgs::Pose;
 use crate::std_msgs::Header;
 use crate::{ros_type, MsgError};
-
-/// The navigation grid with its georeference, [`OccupancyGrid`] in frame `map`: water cells
-/// [`OCCUPANCY_FREE`], land and outside [`OCCUPANCY_OCCUPIED`]. Published by the world (or a map
-/// server on a real lake). Reliable, transient-local, depth 1 (REP-2003).
-pub const MAP_TOPIC: &str = "/map";
-
-/// The importance estimate as an [`OccupancyGrid`] for viewing: `round(100 × importance)` on
-/// water (see [`occupancy_from_fraction`]), [`OCCUPANCY_UNKNOWN`] on land. Lossy; planners read
-/// the exact `/importance_estimate` instead. Reliable, transient-local, depth 1.
-pub const IMPORTANCE_ESTIMATE_GRID_TOPIC: &str = "/importance_estimate/grid";
 
 /// Cell value for unknown (rviz2 draws it apart from the 0..=100 scale).
 pub const OCCUPANCY_UNKNOWN: i8 = -1;

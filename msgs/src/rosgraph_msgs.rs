@@ -1,16 +1,11 @@
 /*!
-`rosgraph_msgs`: the simulation clock.
+`rosgraph_msgs`: the simulation clock, published on [`crate::topics::CLOCK`].
 */
 
 use serde::{Deserialize, Serialize};
 
 use crate::builtin_interfaces::Time;
 use crate::ros_type;
-
-/// Sim time, [`Clock`]. Owned by the world simulator, which advances it event by event
-/// (SYSTEM.md §7); every other node runs with `use_sim_time: true`. rcl subscribes best effort,
-/// keep-last 1, so the world publishes a matching (best-effort or reliable) writer.
-pub const CLOCK_TOPIC: &str = "/clock";
 
 /// The current time of a simulated clock.
 ///

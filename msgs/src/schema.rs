@@ -468,14 +468,18 @@ impl MsgDef {
 /// The ROS package of a message struct, looked up by its serde (= Rust = ROS) name.
 pub(crate) fn package_of(name: &str) -> String {
     use crate::builtin_interfaces::{Duration, Time};
-    use crate::geometry_msgs::{Point, Pose, PoseStamped, Quaternion};
-    use crate::hetpatrol_msgs::{
-        AgentReward, AsvCommand, DroneCommand, DroneSnapshot, FleetMetrics, WaterSample,
+    use crate::geometry_msgs::{
+        Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3,
     };
+    use crate::hetpatrol_msgs::{
+        AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick, MapDatum, WaterSample,
+    };
+    use crate::mavros_msgs::GlobalPositionTarget;
     use crate::nav_msgs::{MapMetaData, OccupancyGrid};
     use crate::rosgraph_msgs::Clock;
     use crate::sensor_msgs::{Image, NavSatFix, NavSatStatus};
     use crate::std_msgs::{Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
+    use crate::tf2_msgs::TFMessage;
     use crate::RosType;
 
     macro_rules! lookup {
@@ -498,6 +502,11 @@ pub(crate) fn package_of(name: &str) -> String {
         Quaternion,
         Pose,
         PoseStamped,
+        Vector3,
+        Transform,
+        TransformStamped,
+        TFMessage,
+        GlobalPositionTarget,
         MapMetaData,
         OccupancyGrid,
         NavSatStatus,
@@ -508,8 +517,9 @@ pub(crate) fn package_of(name: &str) -> String {
         DroneSnapshot,
         AgentReward,
         FleetMetrics,
-        AsvCommand,
-        DroneCommand,
+        GoalClaim,
+        LockstepTick,
+        MapDatum,
     );
     format!("<no package for {name}>")
 }

@@ -2,24 +2,17 @@
 `sensor_msgs`: GNSS fixes and camera images.
 
 A real ASV reports its position as [`NavSatFix`] (WGS-84) beside its `map`-frame pose; the
-georeference on `/map` relates the two. [`Image`] is here for raw drone camera frames; the
-suite's own snapshots use `hetpatrol_msgs/DroneSnapshot`, which carries grid cells.
+datum on `/map/datum` relates the two. [`Image`] carries the stamped twins of the grids
+(`/importance_estimate/image`, `/idleness/asv/image`, `/idleness/total/image`:
+[`Image::ENCODING_32FC1`], `height` = rows, `width` = cols, row-major like the grid,
+little-endian, frame `map`) and raw camera frames; the suite's own snapshots use
+`hetpatrol_msgs/DroneSnapshot`, which carries grid cells. The topics are in [`crate::topics`].
 */
 
 use serde::{Deserialize, Serialize};
 
 use crate::ros_type;
 use crate::std_msgs::Header;
-
-/// A vehicle's GNSS fix, [`NavSatFix`], relative to the vehicle's namespace (`/asv_0/fix`).
-/// Simulated vehicles derive it from the map georeference. Reliable publisher, best-effort
-/// tolerant subscribers (REP-2003 sensor data).
-pub const FIX_TOPIC: &str = "fix";
-
-/// The estimator's importance map as an [`Image`], encoding [`Image::ENCODING_32FC1`]
-/// (`height` = rows, `width` = cols, row-major like the grid, little-endian), frame `map`,
-/// stamped with the event it belongs to. Published by the estimator; reliable, transient-local, depth 1.
-pub const IMPORTANCE_ESTIMATE_IMAGE_TOPIC: &str = "/importance_estimate/image";
 
 /// Status of a satellite fix.
 ///

@@ -5,7 +5,8 @@ Grids (ground truth, importance estimate and its standard deviation, idleness ma
 [`Float32MultiArray`] because any ROS tool decodes it and it keeps float32 values exactly. The
 layout is always two dimensions labelled `rows` then `cols`, row-major, `data_offset = 0`; use
 [`Float32MultiArray::grid`] to build one and [`Float32MultiArray::grid_shape`] to check one that
-arrived. The georeference (cell size, origin) is not in this message: it is on `/map`.
+arrived. The georeference (cell size, origin) is not in this message: it is on `/map` and
+`/map/datum`. The topics are in [`crate::topics`].
 */
 
 use serde::{Deserialize, Serialize};
@@ -16,28 +17,6 @@ use crate::{check_all_finite, ros_type, MsgError};
 /// The frame every grid, pose and sample of the suite is expressed in (REP-105 `map`: ENU,
 /// metres, fixed to the lake).
 pub const FRAME_MAP: &str = "map";
-
-/// Exact ground truth of the simulated lake, `Float32MultiArray` (`rows`, `cols`), values
-/// in `[0, 1]`, land 0. Published by the world simulator only; a real deployment has none.
-/// Reliable, transient-local, depth 1.
-pub const GROUND_TRUTH_TOPIC: &str = "/world/ground_truth";
-
-/// The estimator's importance map (mean of the prior samples), `Float32MultiArray`
-/// (`rows`, `cols`), values in `[0, 1]`, land 0. The canonical input of the planners.
-/// Reliable, transient-local, depth 1.
-pub const IMPORTANCE_ESTIMATE_TOPIC: &str = "/importance_estimate";
-
-/// Standard deviation over the estimator's prior samples, same layout as
-/// [`IMPORTANCE_ESTIMATE_TOPIC`]. Reliable, transient-local, depth 1.
-pub const IMPORTANCE_ESTIMATE_STDDEV_TOPIC: &str = "/importance_estimate/stddev";
-
-/// ASV idleness map w_A (SYSTEM.md §5), `Float32MultiArray` (`rows`, `cols`), values in
-/// `[0, 1]`, land 0. Published by the coordinator. Reliable, transient-local, depth 1.
-pub const ASV_IDLENESS_TOPIC: &str = "/idleness/asv";
-
-/// Total idleness map w_T (SYSTEM.md §5), same layout as [`ASV_IDLENESS_TOPIC`]. Published by
-/// the coordinator. Reliable, transient-local, depth 1.
-pub const TOTAL_IDLENESS_TOPIC: &str = "/idleness/total";
 
 /// Label of the first (slow) dimension of a grid layout.
 pub const GRID_ROWS_LABEL: &str = "rows";

@@ -6,7 +6,7 @@ use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
-use hetpatrol::config::FleetParams;
+use hetpatrol_fleet::FleetParams;
 use hetpatrol_grid::GridMap;
 
 /// The repository root.
@@ -29,6 +29,7 @@ pub fn reference_map() -> Arc<GridMap> {
 pub fn reference_params() -> FleetParams {
     FleetParams::load(Some(&root().join("params/reference_ypacarai.yaml")), &[])
         .expect("shipped reference params are valid")
+        .0
 }
 
 static NEXT: AtomicUsize = AtomicUsize::new(0);

@@ -31,6 +31,13 @@ impl Cell {
         let dc = f64::from(self.col - other.col);
         (dr * dr + dc * dc).sqrt()
     }
+
+    /// Chebyshev distance: the fewest 8-connected mini-moves from `self` to `other`.
+    pub fn chebyshev(self, other: Cell) -> u32 {
+        (self.row - other.row)
+            .unsigned_abs()
+            .max((self.col - other.col).unsigned_abs())
+    }
 }
 
 impl std::fmt::Display for Cell {
@@ -87,6 +94,16 @@ impl Heading {
         DELTAS[self.0 as usize]
     }
 
+    /// The heading of the 8-connected mini-move from `from` towards `to` (each axis moves by
+    /// the sign of its difference), or `None` when they are the same cell.
+    pub fn towards(from: Cell, to: Cell) -> Option<Heading> {
+        let d = ((to.row - from.row).signum(), (to.col - from.col).signum());
+        DELTAS
+            .iter()
+            .position(|&x| x == d)
+            .map(|a| Heading(a as u8))
+    }
+
     /// The opposite heading, `(a + 4) mod 8`.
     pub const fn reverse(self) -> Heading {
         Heading((self.0 + 4) % 8)
@@ -123,5 +140,21 @@ mod tests {
             assert_eq!((rr, rc), (-dr, -dc));
         }
         assert_eq!(Heading::from_action(8), None);
+    }
+
+    #[test]
+    fn towards_and_chebyshev() {
+        let c = Cell::new(5, 5);
+        for h in Heading::ALL {
+            assert_eq!(Heading::towards(c, c.offset(h, 3)), Some(h));
+        }
+        assert_eq!(Heading::towards(c, c), None);
+        // (2, 1) away: diagonal first.
+        assert_eq!(
+            Heading::towards(c, Cell::new(7, 6)),
+            Heading::from_action(1)
+        );
+        assert_eq!(c.chebyshev(Cell::new(7, 6)), 2);
+        assert_eq!(c.chebyshev(Cell::new(1, 9)), 4);
     }
 }

@@ -9,10 +9,11 @@
 //! * [`Disk`] and [`Square`] are the sensing footprints: the ASV influence disk and the drone
 //!   camera square, clipped to the grid on use.
 //! * [`Patch`] is a square block of values with validity flags: a raw drone capture or a
-//!   filtered snapshot.
+//!   filtered snapshot; [`NoiseFilter`] is what a camera's noise does to it.
 //! * Loaders: [`GridMap::from_text`] reads the whitespace-separated 0/1 format,
 //!   [`GridMap::from_geojson`] rasterises a WGS-84 polygon, and [`default_lake`] gives the
-//!   embedded Lake Ypacaraí used when no map is given.
+//!   embedded Lake Ypacaraí used when no map is given; [`MapSource`] is the one loader every
+//!   node uses (file or embedded lake, cell size, georeference).
 //!
 //! ```
 //! use hetpatrol_grid::{Cell, GridMap};
@@ -30,8 +31,11 @@ mod footprint;
 mod geo;
 mod geojson;
 mod map;
+mod noise;
 mod patch;
+mod score;
 mod seed;
+mod source;
 mod text;
 mod visited;
 
@@ -41,8 +45,11 @@ pub use error::Error;
 pub use footprint::{Disk, Square};
 pub use geo::{Enu, Georeference, LatLon};
 pub use map::GridMap;
+pub use noise::{NoiseFilter, NoiseKind, UnknownFilter};
 pub use patch::{fisheye_sharp_centre, Patch, Sample};
+pub use score::{score, Scores};
 pub use seed::stream_seed;
+pub use source::{LoadedMap, MapSource};
 pub use visited::VisitedMask;
 
 /// A per-cell scalar field over a grid (ground truth, idleness, importance), row-major.

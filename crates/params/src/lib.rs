@@ -45,8 +45,16 @@ use serde_yaml::{Mapping, Value};
 /// The key under a node that holds its parameters.
 const ROS_PARAMETERS: &str = "ros__parameters";
 
-/// Parameters every ROS 2 node takes that are not part of any node's own struct.
-const ROS_GLOBAL: &[&str] = &["use_sim_time"];
+/// Parameters every node takes that are not part of any node's own struct: ROS 2's
+/// `use_sim_time`, and `lockstep`, the simulation's deterministic mode (with sim time only).
+const ROS_GLOBAL: &[&str] = &["use_sim_time", "lockstep"];
+
+/// The shipped fleet params file (`params/fleet_default.yaml`), compiled in: what every
+/// command and node reads when no params file is given.
+pub const SHIPPED: &str = include_str!("../../../params/fleet_default.yaml");
+
+/// The name [`SHIPPED`] goes by in messages.
+pub const SHIPPED_NAME: &str = "params/fleet_default.yaml";
 
 /// Errors of loading params files and building params structs.
 #[derive(Debug, thiserror::Error)]
@@ -151,6 +159,38 @@ impl ParamsFile {
         }
     }
 
+    /// The shipped fleet params ([`SHIPPED`]).
+    ///
+    /// # Errors
+    /// Never for the file as shipped (a test parses it).
+    pub fn shipped() -> Result<ParamsFile, Error> {
+        ParamsFile::parse(SHIPPED, SHIPPED_NAME)
+    }
+
+    /// `path`, or the shipped file when `None`.
+    ///
+    /// # Errors
+    /// As [`ParamsFile::load`].
+    pub fn load_or_shipped(path: Option<&Path>) -> Result<ParamsFile, Error> {
+        match path {
+            Some(p) => ParamsFile::load(p),
+            None => ParamsFile::shipped(),
+        }
+    }
+
+    /// Applies one command-line override: `node:name:=value` for one node, or
+    /// `name:=value` for every node (the `/**` section). The one grammar every command and
+    /// the launcher's children share.
+    ///
+    /// # Errors
+    /// [`Error::BadOverride`] when it is neither form.
+    pub fn apply_override(&mut self, o: &str) -> Result<(), Error> {
+        match o.split_once(':').filter(|(_, rest)| !rest.starts_with('=')) {
+            Some((node, assignment)) => self.set_override(node, assignment),
+            None => self.set_override("/**", o),
+        }
+    }
+
     /// Reads a params file.
     pub fn load(path: &Path) -> Result<ParamsFile, Error> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
@@ -251,8 +291,18 @@ impl ParamsFile {
 
     /// Whether `use_sim_time` is set for the node (ROS-wide parameter).
     pub fn use_sim_time(&self, node: &str, namespace: &str) -> bool {
+        self.flag(node, namespace, "use_sim_time")
+    }
+
+    /// Whether `lockstep` (the deterministic mode) is set for the node. It needs sim time:
+    /// without `use_sim_time` it is off.
+    pub fn lockstep(&self, node: &str, namespace: &str) -> bool {
+        self.use_sim_time(node, namespace) && self.flag(node, namespace, "lockstep")
+    }
+
+    fn flag(&self, node: &str, namespace: &str, name: &str) -> bool {
         self.sections(node, namespace)
-            .filter_map(|(_, m)| m.get("use_sim_time"))
+            .filter_map(|(_, m)| m.get(name))
             .filter_map(Value::as_bool)
             .last()
             .unwrap_or(false)

@@ -10,12 +10,12 @@ find_package(geometry_msgs REQUIRED)
 # Keep this list equal to msg/*.msg: a unit test of the hetpatrol-msgs crate checks it.
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/AgentReward.msg"
-  "msg/AsvCommand.msg"
-  "msg/DroneCommand.msg"
   "msg/DroneSnapshot.msg"
   "msg/FleetMetrics.msg"
+  "msg/GoalClaim.msg"
+  "msg/LockstepTick.msg"
+  "msg/MapDatum.msg"
   "msg/WaterSample.msg"
-  "msg/WorldEvent.msg"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 

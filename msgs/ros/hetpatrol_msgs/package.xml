@@ -5,7 +5,8 @@
   <version>0.1.0</version>
   <description>
     Messages of the hetpatrol suite (water-quality monitoring of a lake by ASVs and drones):
-    water samples, drone snapshots, vehicle commands, rewards and fleet metrics.
+    water samples, drone snapshots, goal claims, rewards, fleet metrics, lockstep ticks and the
+    map datum.
   </description>
   <maintainer email="maintainers@example.invalid">hetpatrol maintainers</maintainer>
   <license>MIT</license>

@@ -1,49 +1,11 @@
-use std::collections::BTreeSet;
-
 use super::*;
 use crate::builtin_interfaces::Time;
+use crate::ros_packages::HETPATROL_MSGS;
 use crate::schema::{assert_matches_msg, MsgDef};
 use crate::RosType;
 
-/// The package's `.msg` files, compiled in so a drifted struct fails `cargo test` everywhere.
-const MSG_FILES: &[(&str, &str)] = &[
-    (
-        "AgentReward.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/AgentReward.msg"),
-    ),
-    (
-        "AsvCommand.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/AsvCommand.msg"),
-    ),
-    (
-        "DroneCommand.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/DroneCommand.msg"),
-    ),
-    (
-        "DroneSnapshot.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/DroneSnapshot.msg"),
-    ),
-    (
-        "FleetMetrics.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/FleetMetrics.msg"),
-    ),
-    (
-        "WaterSample.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/WaterSample.msg"),
-    ),
-    (
-        "WorldEvent.msg",
-        include_str!("../../ros/hetpatrol_msgs/msg/WorldEvent.msg"),
-    ),
-];
-const PACKAGE_XML: &str = include_str!("../../ros/hetpatrol_msgs/package.xml");
-const CMAKE_LISTS: &str = include_str!("../../ros/hetpatrol_msgs/CMakeLists.txt");
-
 fn msg_text(file: &str) -> &'static str {
-    match MSG_FILES.iter().find(|(name, _)| *name == file) {
-        Some((_, text)) => text,
-        None => panic!("{file} is not in MSG_FILES"),
-    }
+    HETPATROL_MSGS.msg(file)
 }
 
 fn msg_of<T: RosType>() -> &'static str {
@@ -54,13 +16,13 @@ fn sample() -> WaterSample {
     WaterSample {
         header: Header::map(Time { sec: 4, nanosec: 0 }),
         agent_id: "asv_0".into(),
-        row: 42,
-        col: 32,
         position: Point {
             x: 160.0,
             y: 70.0,
             z: 0.0,
         },
+        latitude: -25.3,
+        longitude: -57.1,
         value: 0.75,
         sequence: 7,
     }
@@ -95,47 +57,47 @@ fn metrics() -> FleetMetrics {
         mean_asv_idleness: 0.9,
         mean_total_idleness: 0.8,
         weighted_idleness: 0.3,
+        asvs_online: 3,
+        drones_online: 1,
         ..FleetMetrics::default()
     }
 }
 
-fn asv_command() -> AsvCommand {
-    AsvCommand {
-        header: Header::map(Time::ZERO),
+fn claim() -> GoalClaim {
+    GoalClaim {
+        header: Header::map(Time { sec: 6, nanosec: 0 }),
         agent_id: "asv_1".into(),
-        action: 3,
+        goal: Point {
+            x: 412.5,
+            y: 82.5,
+            z: 0.0,
+        },
+        latitude: -25.36,
+        longitude: -57.35,
         promised_reward: 2.5,
     }
 }
 
-fn drone_command() -> DroneCommand {
-    DroneCommand {
-        header: Header::map(Time::ZERO),
-        agent_id: "drone_0".into(),
-        target_row: 10,
-        target_col: 20,
+/// Two agents, so the schema check sees each element type.
+fn tick() -> LockstepTick {
+    LockstepTick {
+        header: Header::map(Time { sec: 6, nanosec: 0 }),
+        agent_ids: vec!["asv_0".into(), "drone_0".into()],
+        next_sequence: vec![12, 3],
     }
 }
 
-/// Two ASVs (one sampled twice), one drone that photographed: every array non-empty, so the
-/// schema check sees each element type.
-fn world_event() -> WorldEvent {
-    WorldEvent {
-        header: Header::map(Time { sec: 6, nanosec: 0 }),
-        event_count: 3,
-        sim_time: 6.0,
-        asv_moved: true,
-        asv_rows: vec![4, 7],
-        asv_cols: vec![5, 8],
-        asv_samples: vec![2, 0],
-        sample_rows: vec![3, 4],
-        sample_cols: vec![5, 5],
-        asv_waiting: true,
-        drone_rows: vec![10],
-        drone_cols: vec![12],
-        drone_captured: vec![true],
-        drone_waiting: vec![false],
-        done: false,
+fn datum() -> MapDatum {
+    MapDatum {
+        header: Header::map(Time::ZERO),
+        latitude: -25.37,
+        longitude: -57.37,
+        altitude: 64.0,
+        cell_size_m: 165.0,
+        rotation: 0.0,
+        rows: 95,
+        cols: 40,
+        georeferenced: true,
     }
 }
 
@@ -154,9 +116,31 @@ fn every_struct_matches_its_msg_file() {
     assert_matches_msg(&snapshot(), msg_of::<DroneSnapshot>());
     assert_matches_msg(&reward(), msg_of::<AgentReward>());
     assert_matches_msg(&metrics(), msg_of::<FleetMetrics>());
-    assert_matches_msg(&asv_command(), msg_of::<AsvCommand>());
-    assert_matches_msg(&drone_command(), msg_of::<DroneCommand>());
-    assert_matches_msg(&world_event(), msg_of::<WorldEvent>());
+    assert_matches_msg(&claim(), msg_of::<GoalClaim>());
+    assert_matches_msg(&tick(), msg_of::<LockstepTick>());
+    assert_matches_msg(&datum(), msg_of::<MapDatum>());
+}
+
+#[test]
+fn every_msg_file_has_its_struct() {
+    let structs = [
+        WaterSample::NAME,
+        DroneSnapshot::NAME,
+        AgentReward::NAME,
+        FleetMetrics::NAME,
+        GoalClaim::NAME,
+        LockstepTick::NAME,
+        MapDatum::NAME,
+    ];
+    let mut files: Vec<String> = HETPATROL_MSGS
+        .msg_files
+        .iter()
+        .map(|(name, _)| name.trim_end_matches(".msg").to_owned())
+        .collect();
+    files.sort();
+    let mut structs: Vec<String> = structs.iter().map(|s| (*s).to_owned()).collect();
+    structs.sort();
+    assert_eq!(files, structs);
 }
 
 #[test]
@@ -180,9 +164,9 @@ fn default_instances_serialise_in_msg_field_order() {
     );
     assert_eq!(keys(&AgentReward::default()), msg_names::<AgentReward>());
     assert_eq!(keys(&FleetMetrics::default()), msg_names::<FleetMetrics>());
-    assert_eq!(keys(&AsvCommand::default()), msg_names::<AsvCommand>());
-    assert_eq!(keys(&DroneCommand::default()), msg_names::<DroneCommand>());
-    assert_eq!(keys(&WorldEvent::default()), msg_names::<WorldEvent>());
+    assert_eq!(keys(&GoalClaim::default()), msg_names::<GoalClaim>());
+    assert_eq!(keys(&LockstepTick::default()), msg_names::<LockstepTick>());
+    assert_eq!(keys(&MapDatum::default()), msg_names::<MapDatum>());
 }
 
 /// Reads a JSON object's keys in document order (`serde_json::Value` would sort them).
@@ -235,144 +219,15 @@ fn msg_constants_equal_rust_constants() {
             ),
         ]
     );
-    assert_eq!(
-        consts("AsvCommand.msg"),
-        [
-            s("uint8", "NUM_ACTIONS", &AsvCommand::NUM_ACTIONS.to_string()),
-            s("uint8", "ACTION_HOLD", &AsvCommand::ACTION_HOLD.to_string()),
-        ]
-    );
     for file in [
         "WaterSample.msg",
         "AgentReward.msg",
         "FleetMetrics.msg",
-        "DroneCommand.msg",
-        "WorldEvent.msg",
+        "GoalClaim.msg",
+        "LockstepTick.msg",
+        "MapDatum.msg",
     ] {
         assert_eq!(consts(file), [], "{file}");
-    }
-}
-
-#[test]
-fn every_msg_file_on_disk_is_compiled_in_and_built_by_cmake() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("ros/hetpatrol_msgs/msg");
-    let entries = match std::fs::read_dir(&dir) {
-        Ok(entries) => entries,
-        Err(e) => panic!("{}: {e}", dir.display()),
-    };
-    let on_disk: BTreeSet<String> = entries
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|name| name.ends_with(".msg"))
-        .collect();
-    let compiled: BTreeSet<String> = MSG_FILES.iter().map(|(n, _)| (*n).to_owned()).collect();
-    assert_eq!(on_disk, compiled, "msg/ and MSG_FILES differ");
-
-    let block = match CMAKE_LISTS
-        .split_once("rosidl_generate_interfaces(")
-        .and_then(|(_, rest)| rest.split_once(')'))
-    {
-        Some((block, _)) => block,
-        None => panic!("no rosidl_generate_interfaces(...) in CMakeLists.txt"),
-    };
-    let (files, deps) = match block.split_once("DEPENDENCIES") {
-        Some(split) => split,
-        None => panic!("rosidl_generate_interfaces has no DEPENDENCIES"),
-    };
-    let listed: BTreeSet<String> = files
-        .split_whitespace()
-        .filter_map(|t| t.trim_matches('"').strip_prefix("msg/"))
-        .map(str::to_owned)
-        .collect();
-    assert_eq!(listed, compiled, "CMakeLists.txt and msg/ differ");
-    let deps: BTreeSet<&str> = deps.split_whitespace().collect();
-    for dep in ["builtin_interfaces", "std_msgs", "geometry_msgs"] {
-        assert!(deps.contains(dep), "DEPENDENCIES lacks {dep}");
-        assert!(
-            CMAKE_LISTS.contains(&format!("find_package({dep} REQUIRED)")),
-            "no find_package({dep})"
-        );
-    }
-    assert!(CMAKE_LISTS.contains("project(hetpatrol_msgs)"));
-    assert!(CMAKE_LISTS.contains("ament_package()"));
-}
-
-/// Every `<tag>text</tag>` of a flat XML file, in order (comments and attributes ignored).
-fn xml_elements(xml: &str) -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut rest = xml;
-    while let Some(open) = rest.find('<') {
-        rest = &rest[open + 1..];
-        let Some(close) = rest.find('>') else { break };
-        let tag = &rest[..close];
-        rest = &rest[close + 1..];
-        if tag.starts_with(['?', '!', '/']) || tag.ends_with('/') {
-            continue;
-        }
-        let name = tag.split_whitespace().next().unwrap_or_default();
-        let end = format!("</{name}>");
-        if let Some(text_end) = rest.find(&end) {
-            let text = &rest[..text_end];
-            if !text.contains('<') {
-                out.push((
-                    name.to_owned(),
-                    text.split_whitespace().collect::<Vec<_>>().join(" "),
-                ));
-            }
-        }
-    }
-    out
-}
-
-#[test]
-fn package_xml_declares_an_interface_package() {
-    assert!(
-        PACKAGE_XML.contains(r#"<package format="3">"#),
-        "not package format 3"
-    );
-    let elements = xml_elements(PACKAGE_XML);
-    let all = |tag: &str| -> Vec<&str> {
-        elements
-            .iter()
-            .filter(|(t, _)| t == tag)
-            .map(|(_, v)| v.as_str())
-            .collect()
-    };
-    assert_eq!(all("name"), ["hetpatrol_msgs"]);
-    assert_eq!(
-        all("version"),
-        [env!("CARGO_PKG_VERSION")],
-        "package.xml and Cargo version differ"
-    );
-    assert_eq!(
-        all("buildtool_depend"),
-        ["ament_cmake", "rosidl_default_generators"]
-    );
-    assert_eq!(all("exec_depend"), ["rosidl_default_runtime"]);
-    assert_eq!(all("member_of_group"), ["rosidl_interface_packages"]);
-    assert_eq!(all("build_type"), ["ament_cmake"]);
-    assert_eq!(all("license"), ["MIT", "Apache-2.0"]);
-    assert_eq!(all("maintainer").len(), 1);
-    assert!(!all("description").is_empty());
-
-    // Every package a .msg file names must be a declared dependency.
-    let depends = all("depend");
-    for (file, text) in MSG_FILES {
-        let def = match MsgDef::parse(text) {
-            Ok(def) => def,
-            Err(e) => panic!("{file}: {e}"),
-        };
-        for field in def.fields {
-            if let Some((package, _)) = field.ty.split_once('/') {
-                assert!(
-                    depends.contains(&package),
-                    "{file} uses {package}, not a <depend>"
-                );
-            }
-        }
-    }
-    for dep in ["builtin_interfaces", "std_msgs", "geometry_msgs"] {
-        assert!(depends.contains(&dep), "no <depend>{dep}</depend>");
     }
 }
 
@@ -386,9 +241,9 @@ fn json_round_trip_keeps_every_field() {
     round_trip(sample());
     round_trip(snapshot());
     round_trip(reward());
-    round_trip(asv_command());
-    round_trip(drone_command());
-    round_trip(world_event());
+    round_trip(claim());
+    round_trip(tick());
+    round_trip(datum());
     let finite = FleetMetrics {
         estimate_mse: 0.01,
         estimate_rmse: 0.1,
@@ -405,19 +260,19 @@ fn type_names() {
         DroneSnapshot::dds_type_name(),
         "hetpatrol_msgs::msg::dds_::DroneSnapshot_"
     );
+    assert_eq!(MapDatum::type_name(), "hetpatrol_msgs/msg/MapDatum");
 }
 
 #[test]
 fn valid_messages_pass() {
     assert_eq!(sample().validate(), Ok(()));
-    assert_eq!(sample().validate_in_grid(57, 60), Ok(()));
     assert_eq!(snapshot().validate(), Ok(()));
     assert_eq!(snapshot().validate_in_grid(57, 60), Ok(()));
     assert_eq!(reward().validate(), Ok(()));
     assert_eq!(metrics().validate(), Ok(()));
-    assert_eq!(asv_command().validate(), Ok(()));
-    assert_eq!(drone_command().validate(), Ok(()));
-    assert_eq!(drone_command().validate_in_grid(57, 60), Ok(()));
+    assert_eq!(claim().validate(), Ok(()));
+    assert_eq!(tick().validate(), Ok(()));
+    assert_eq!(datum().validate(), Ok(()));
 }
 
 #[test]
@@ -450,36 +305,74 @@ fn water_sample_rejections() {
     s.agent_id = "asv 0".into();
     assert_eq!(s.validate(), Err(MsgError::InvalidAgentId("asv 0".into())));
     let mut s = sample();
-    s.col = -1;
+    s.header.stamp.nanosec = 1_000_000_000;
     assert_eq!(
         s.validate(),
-        Err(MsgError::NegativeCell {
-            field: "col",
-            value: -1
-        })
-    );
-    let mut s = sample();
-    s.header.frame_id = "asv_0/base_link".into();
-    assert!(matches!(
-        s.validate(),
-        Err(MsgError::FrameId {
-            expected: "map",
-            ..
-        })
-    ));
-    assert_eq!(
-        sample().validate_in_grid(42, 60),
-        Err(MsgError::CellOutsideGrid {
-            row: 42,
-            col: 32,
-            rows: 42,
-            cols: 60
-        })
+        Err(MsgError::NanosecNotNormalised(1_000_000_000))
     );
     // Out of the nominal range but finite: accepted, see WaterSample::validate.
     let mut s = sample();
     s.value = 1.2;
     assert_eq!(s.validate(), Ok(()));
+}
+
+#[test]
+fn water_sample_frame_is_left_to_the_receiver() {
+    let mut s = sample();
+    s.header.frame_id = "asv_0/odom".into();
+    assert_eq!(s.validate(), Ok(()));
+    s.header.frame_id.clear();
+    assert_eq!(s.validate(), Ok(()));
+}
+
+#[test]
+fn water_sample_lat_lon_both_or_neither() {
+    // Neither: position says where.
+    let mut s = sample();
+    s.latitude = f64::NAN;
+    s.longitude = f64::NAN;
+    assert_eq!(s.validate(), Ok(()));
+    assert_eq!(s.lat_lon(), None);
+    assert_eq!(sample().lat_lon(), Some((-25.3, -57.1)));
+    assert_eq!(WaterSample::default().lat_lon(), None);
+    // Half given.
+    for (lat, lon) in [(f64::NAN, -57.1), (-25.3, f64::NAN)] {
+        let mut s = sample();
+        s.latitude = lat;
+        s.longitude = lon;
+        assert!(
+            matches!(s.validate(), Err(MsgError::LatLon { .. })),
+            "{lat}, {lon}"
+        );
+    }
+    // Out of range, on the edge, not finite.
+    for (lat, lon) in [(90.5, 0.0), (-91.0, 0.0), (0.0, 180.5), (0.0, -200.0)] {
+        let mut s = sample();
+        s.latitude = lat;
+        s.longitude = lon;
+        assert_eq!(
+            s.validate(),
+            Err(MsgError::LatLon {
+                latitude: lat,
+                longitude: lon
+            })
+        );
+    }
+    for (lat, lon) in [(90.0, 180.0), (-90.0, -180.0)] {
+        let mut s = sample();
+        s.latitude = lat;
+        s.longitude = lon;
+        assert_eq!(s.validate(), Ok(()), "{lat}, {lon}");
+    }
+    let mut s = sample();
+    s.longitude = f64::INFINITY;
+    assert!(matches!(
+        s.validate(),
+        Err(MsgError::NonFinite {
+            field: "longitude",
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -603,6 +496,11 @@ fn metrics_rejections_and_nan_estimates() {
             ..
         })
     ));
+    // Vehicle counts are plain counts: any value is valid.
+    let mut m = metrics();
+    m.asvs_online = 0;
+    m.drones_online = u32::MAX;
+    assert_eq!(m.validate(), Ok(()));
     let mut m = metrics();
     m.sim_time = -1.0;
     assert_eq!(m.validate(), Err(MsgError::NegativeTime(-1.0)));
@@ -618,35 +516,8 @@ fn metrics_rejections_and_nan_estimates() {
 }
 
 #[test]
-fn world_event_arrays_must_agree() {
-    let ev = world_event();
-    assert_eq!(ev.check(), Ok(()));
-    assert_eq!((ev.asvs(), ev.drones()), (2, 1));
-    assert_eq!(WorldEvent::default().check(), Ok(()));
-    let mut ev = world_event();
-    ev.asv_samples.pop();
-    assert_eq!(ev.check(), Err(MsgError::WorldEventArrays("asv_*")));
-    let mut ev = world_event();
-    ev.asv_samples[1] = 1;
-    assert_eq!(ev.check(), Err(MsgError::WorldEventArrays("sample_*")));
-    let mut ev = world_event();
-    ev.drone_waiting.push(true);
-    assert_eq!(ev.check(), Err(MsgError::WorldEventArrays("drone_*")));
-    assert_eq!(
-        MsgError::WorldEventArrays("asv_*").to_string(),
-        "world event arrays disagree: asv_*"
-    );
-}
-
-#[test]
-fn command_and_reward_rejections() {
-    let mut c = asv_command();
-    c.action = 8;
-    assert_eq!(c.validate(), Err(MsgError::Action(8)));
-    // A hold is no heading: receivers that take holds check for it before validating.
-    c.action = AsvCommand::ACTION_HOLD;
-    assert_eq!(c.validate(), Err(MsgError::Action(AsvCommand::ACTION_HOLD)));
-    let mut c = asv_command();
+fn claim_rejections() {
+    let mut c = claim();
     c.promised_reward = f64::NEG_INFINITY;
     assert!(matches!(
         c.validate(),
@@ -655,39 +526,220 @@ fn command_and_reward_rejections() {
             ..
         })
     ));
-    let mut c = asv_command();
-    c.agent_id.clear();
-    assert_eq!(c.validate(), Err(MsgError::EmptyAgentId));
-    let mut d = drone_command();
-    d.target_col = -1;
-    assert_eq!(
-        d.validate(),
-        Err(MsgError::NegativeCell {
-            field: "target_col",
-            value: -1
-        })
-    );
-    assert_eq!(
-        drone_command().validate_in_grid(10, 60),
-        Err(MsgError::CellOutsideGrid {
-            row: 10,
-            col: 20,
-            rows: 10,
-            cols: 60
-        })
-    );
-    let mut r = reward();
-    r.reward = f64::NAN;
+    let mut c = claim();
+    c.goal.x = f64::NAN;
     assert!(matches!(
-        r.validate(),
+        c.validate(),
         Err(MsgError::NonFinite {
-            field: "reward",
+            field: "goal.x",
             ..
         })
     ));
-    let mut r = reward();
-    r.header.frame_id.clear();
-    assert!(matches!(r.validate(), Err(MsgError::FrameId { .. })));
+    // A claim always has its WGS-84 goal: NaN is not "not given" here.
+    let mut c = claim();
+    c.latitude = f64::NAN;
+    assert!(matches!(
+        c.validate(),
+        Err(MsgError::NonFinite {
+            field: "latitude",
+            ..
+        })
+    ));
+    let mut c = claim();
+    c.longitude = 181.0;
+    assert_eq!(
+        c.validate(),
+        Err(MsgError::LatLon {
+            latitude: -25.36,
+            longitude: 181.0
+        })
+    );
+    let mut c = claim();
+    c.agent_id.clear();
+    assert_eq!(c.validate(), Err(MsgError::EmptyAgentId));
+    let mut c = claim();
+    c.header.frame_id = "asv_1/base_link".into();
+    assert!(matches!(
+        c.validate(),
+        Err(MsgError::FrameId {
+            expected: "map",
+            ..
+        })
+    ));
+}
+
+#[test]
+fn tick_rejections_and_lookup() {
+    let t = tick();
+    assert_eq!(t.next_sequence_of("asv_0"), Some(12));
+    assert_eq!(t.next_sequence_of("drone_0"), Some(3));
+    assert_eq!(t.next_sequence_of("asv_1"), None);
+    assert_eq!(
+        LockstepTick {
+            header: Header::map(Time::ZERO),
+            ..LockstepTick::default()
+        }
+        .validate(),
+        Ok(()),
+        "a run without agents is still a run"
+    );
+    let mut t = tick();
+    t.next_sequence.pop();
+    assert_eq!(
+        t.validate(),
+        Err(MsgError::Length {
+            field: "next_sequence",
+            expected: 2,
+            found: 1
+        })
+    );
+    let mut t = tick();
+    t.agent_ids.push("asv_0".into());
+    t.next_sequence.push(0);
+    assert_eq!(
+        t.validate(),
+        Err(MsgError::DuplicateAgentId("asv_0".into()))
+    );
+    let mut t = tick();
+    t.agent_ids[1] = "drone 0".into();
+    assert_eq!(
+        t.validate(),
+        Err(MsgError::InvalidAgentId("drone 0".into()))
+    );
+    let mut t = tick();
+    t.header.frame_id.clear();
+    assert!(matches!(t.validate(), Err(MsgError::FrameId { .. })));
+}
+
+#[test]
+fn datum_rejections() {
+    let mut d = datum();
+    d.latitude = 80.5;
+    assert_eq!(d.validate(), Err(MsgError::DatumLatitude(80.5)));
+    d.latitude = -80.0;
+    assert_eq!(d.validate(), Ok(()));
+    let mut d = datum();
+    d.latitude = 95.0;
+    assert!(matches!(d.validate(), Err(MsgError::LatLon { .. })));
+    let mut d = datum();
+    d.longitude = f64::NAN;
+    assert!(matches!(
+        d.validate(),
+        Err(MsgError::NonFinite {
+            field: "longitude",
+            ..
+        })
+    ));
+    for bad in [0.0, -5.0, f64::INFINITY] {
+        let mut d = datum();
+        d.cell_size_m = bad;
+        assert_eq!(d.validate(), Err(MsgError::CellSize(bad)), "{bad}");
+    }
+    let mut d = datum();
+    d.cell_size_m = f64::NAN;
+    assert!(matches!(d.validate(), Err(MsgError::CellSize(v)) if v.is_nan()));
+    let mut d = datum();
+    d.cols = 0;
+    assert_eq!(d.validate(), Err(MsgError::EmptyGrid { rows: 95, cols: 0 }));
+    let mut d = datum();
+    d.altitude = f64::NAN;
+    assert!(matches!(
+        d.validate(),
+        Err(MsgError::NonFinite {
+            field: "altitude",
+            ..
+        })
+    ));
+    let mut d = datum();
+    d.rotation = f64::INFINITY;
+    assert!(matches!(
+        d.validate(),
+        Err(MsgError::NonFinite {
+            field: "rotation",
+            ..
+        })
+    ));
+    let mut d = datum();
+    d.header.frame_id = "earth".into();
+    assert!(matches!(d.validate(), Err(MsgError::FrameId { .. })));
+    // A text map at 0°, 0° is valid, just not on Earth.
+    let mut d = datum();
+    d.latitude = 0.0;
+    d.longitude = 0.0;
+    d.georeferenced = false;
+    assert_eq!(d.validate(), Ok(()));
+}
+
+#[test]
+fn datum_cells_follow_the_row_north_convention() {
+    let d = datum();
+    let s = d.cell_size_m;
+    // The south-west cell is next to the origin, the north-east one at the far corner.
+    assert_eq!(
+        d.cell_centre(94, 0),
+        Point {
+            x: 0.5 * s,
+            y: 0.5 * s,
+            z: 0.0
+        }
+    );
+    assert_eq!(
+        d.cell_centre(0, 39),
+        Point {
+            x: 39.5 * s,
+            y: 94.5 * s,
+            z: 0.0
+        }
+    );
+    assert_eq!(d.cell_at(0.0, 0.0), Some((94, 0)));
+    assert_eq!(d.cell_at(40.0 * s - 1e-6, 95.0 * s - 1e-6), Some((0, 39)));
+    assert_eq!(d.cell_at(40.0 * s, 10.0), None);
+    assert_eq!(d.cell_at(10.0, 95.0 * s), None);
+    assert_eq!(d.cell_at(-1e-9, 10.0), None);
+    assert_eq!(d.cell_at(10.0, -1e-9), None);
+    assert_eq!(d.cell_at(f64::NAN, 10.0), None);
+    let broken = MapDatum {
+        cell_size_m: 0.0,
+        ..datum()
+    };
+    assert_eq!(broken.cell_at(10.0, 10.0), None);
+    for (row, col) in [(0, 0), (94, 39), (50, 17)] {
+        let c = d.cell_centre(row, col);
+        assert_eq!(d.cell_at(c.x, c.y), Some((row, col)));
+    }
+}
+
+#[test]
+fn datum_rotation_turns_the_grid_about_the_origin() {
+    let d = MapDatum {
+        rotation: std::f64::consts::FRAC_PI_2,
+        rows: 2,
+        cols: 3,
+        cell_size_m: 10.0,
+        ..datum()
+    };
+    // Columns now run north and rows run east: cell (1, 0) (south-west) centres at (-5, 5).
+    let c = d.cell_centre(1, 0);
+    assert!(
+        (c.x + 5.0).abs() < 1e-9 && (c.y - 5.0).abs() < 1e-9,
+        "{c:?}"
+    );
+    let c = d.cell_centre(0, 2);
+    assert!(
+        (c.x + 15.0).abs() < 1e-9 && (c.y - 25.0).abs() < 1e-9,
+        "{c:?}"
+    );
+    for row in 0..2 {
+        for col in 0..3 {
+            let c = d.cell_centre(row, col);
+            assert_eq!(d.cell_at(c.x, c.y), Some((row, col)), "({row}, {col})");
+        }
+    }
+    assert_eq!(
+        d.cell_at(5.0, 5.0),
+        None,
+        "east of the origin is off the turned grid"
+    );
 }
 
 #[test]
@@ -700,8 +752,19 @@ fn error_messages_are_lower_case_and_carry_the_value() {
     assert_eq!(e.to_string(), "values has 80 entries, expected 81");
     let e = MsgError::UnknownNoiseFilter("blur".into());
     assert!(e.to_string().starts_with("unknown noise filter \"blur\""));
+    let e = MsgError::LatLon {
+        latitude: f64::NAN,
+        longitude: 3.5,
+    };
+    assert!(e
+        .to_string()
+        .starts_with("latitude NaN, longitude 3.5 is no WGS-84 position"));
     assert_eq!(
-        MsgError::Action(9).to_string(),
-        "action is 9, expected 0..=7"
+        MsgError::DuplicateAgentId("asv_0".into()).to_string(),
+        "agent id \"asv_0\" is listed twice"
+    );
+    assert_eq!(
+        MsgError::NotVehicleTopic("/map").to_string(),
+        "topic \"/map\" is global, it has no per-vehicle name"
     );
 }

@@ -8,11 +8,15 @@ the same fixtures, so keep the two in step: change a value here, change it there
 Fast CDR leaves alignment padding uninitialised, so regenerating changes padding bytes; the Rust
 test ignores padding and compares every other byte.
 
-Needs rclpy (ROS 2 Kilted) and a built hetpatrol_msgs, e.g.:
+Needs rclpy (ROS 2 Kilted) and the interface packages of msgs/ros (hetpatrol_msgs and the
+tf2_msgs/mavros_msgs stand-ins) built for Python. scripts/setup-ros-venv puts all of that into
+.venv, where it imports without sourcing anything:
 
-    colcon build --packages-select hetpatrol_msgs   # from a workspace with msgs/ros in src/
-    source install/setup.bash
-    python3 msgs/tests/data/make_golden.py msgs/tests/data
+    ./scripts/setup-ros-venv
+    .venv/bin/python msgs/tests/data/make_golden.py msgs/tests/data
+
+With a ROS install instead, build msgs/ros/hetpatrol_msgs in a colcon workspace, source it and
+run the script with that install's python3 (its own tf2_msgs and mavros_msgs are the real ones).
 """
 
 import math
@@ -22,13 +26,15 @@ import sys
 from rclpy.serialization import serialize_message
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped
-from hetpatrol_msgs.msg import (AgentReward, AsvCommand, DroneCommand, DroneSnapshot,
-                                FleetMetrics, WaterSample)
+from geometry_msgs.msg import PoseStamped, Quaternion, Transform, TransformStamped, Vector3
+from hetpatrol_msgs.msg import (AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick,
+                                MapDatum, WaterSample)
+from mavros_msgs.msg import GlobalPositionTarget
 from nav_msgs.msg import OccupancyGrid
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Image, NavSatFix
 from std_msgs.msg import Float32MultiArray, Header, MultiArrayDimension
+from tf2_msgs.msg import TFMessage
 
 
 def header(frame_id="map"):
@@ -63,8 +69,24 @@ def fixtures():
                   encoding="32FC1", is_bigendian=0, step=4,
                   data=bytes([0, 0, 128, 63, 0, 0, 0, 63]))
 
-    sample = WaterSample(header=header(), agent_id="asv_0", row=42, col=32, value=0.75,
-                         sequence=7)
+    tf = TFMessage(transforms=[
+        TransformStamped(header=header(), child_frame_id="asv_0/base_link",
+                         transform=Transform(translation=Vector3(x=1.5, y=-2.25, z=0.0),
+                                             rotation=Quaternion(x=0.0, y=0.0, z=0.6, w=0.8))),
+        TransformStamped(header=header(), child_frame_id="drone_0/base_link",
+                         transform=Transform(translation=Vector3(x=10.0, y=20.0, z=30.5))),
+    ])
+
+    # GlobalPositionTarget::position(stamp, -25.3, -57.1, 1.5) with the ignored fields filled.
+    target = GlobalPositionTarget(header=header(""),
+                                  coordinate_frame=GlobalPositionTarget.FRAME_GLOBAL_REL_ALT,
+                                  type_mask=3576, latitude=-25.3, longitude=-57.1, altitude=1.5,
+                                  velocity=Vector3(x=0.5, y=-0.25, z=0.125),
+                                  acceleration_or_force=Vector3(x=1.0, y=2.0, z=3.0),
+                                  yaw=0.75, yaw_rate=-0.5)
+
+    sample = WaterSample(header=header(), agent_id="asv_0", latitude=-25.3, longitude=-57.1,
+                         value=0.75, sequence=7)
     sample.position.x, sample.position.y, sample.position.z = 160.0, 70.0, 0.0
 
     snapshot = DroneSnapshot(header=header(), agent_id="drone_0", centre_row=16,
@@ -75,8 +97,17 @@ def fixtures():
 
     metrics = FleetMetrics(header=header(), event_index=5, sim_time=10.5, coverage=0.25,
                            mean_asv_idleness=0.875, mean_total_idleness=0.75,
-                           weighted_idleness=0.375, estimate_mse=0.0625, estimate_rmse=0.25,
-                           estimate_w_rmse=math.nan)
+                           weighted_idleness=0.375, asvs_online=3, drones_online=1,
+                           estimate_mse=0.0625, estimate_rmse=0.25, estimate_w_rmse=math.nan)
+
+    claim = GoalClaim(header=header(), agent_id="asv_1", latitude=-25.36, longitude=-57.35,
+                      promised_reward=2.5)
+    claim.goal.x, claim.goal.y, claim.goal.z = 412.5, 82.5, 0.0
+
+    tick = LockstepTick(header=header(), agent_ids=["asv_0", "drone_0"], next_sequence=[12, 3])
+
+    datum = MapDatum(header=header(), latitude=-25.37, longitude=-57.37, altitude=64.0,
+                     cell_size_m=165.0, rotation=0.25, rows=95, cols=40, georeferenced=True)
 
     return {
         "std_msgs__Header": header(),
@@ -86,16 +117,16 @@ def fixtures():
         "sensor_msgs__NavSatFix": fix,
         "sensor_msgs__Image": image,
         "rosgraph_msgs__Clock": Clock(clock=Time(sec=12, nanosec=500)),
+        "tf2_msgs__TFMessage": tf,
+        "mavros_msgs__GlobalPositionTarget": target,
         "hetpatrol_msgs__WaterSample": sample,
         "hetpatrol_msgs__DroneSnapshot": snapshot,
         "hetpatrol_msgs__AgentReward": AgentReward(header=header(), agent_id="asv_0",
                                                     reward=1.25, event_index=3),
         "hetpatrol_msgs__FleetMetrics": metrics,
-        "hetpatrol_msgs__AsvCommand": AsvCommand(header=header(), agent_id="asv_1", action=3,
-                                                  promised_reward=2.5),
-        "hetpatrol_msgs__DroneCommand": DroneCommand(header=header(), agent_id="drone_0",
-                                                      target_row=10, target_col=20),
-        # No fixture for WorldEvent: simulation-only bookkeeping, pinned by the schema test.
+        "hetpatrol_msgs__GoalClaim": claim,
+        "hetpatrol_msgs__LockstepTick": tick,
+        "hetpatrol_msgs__MapDatum": datum,
     }
 
 

@@ -5,16 +5,14 @@
 //! * [`RandomNonRedundant`] — the thesis dataset planner: keep the heading until an obstacle
 //!   lies within `lookahead` cells along it, then pick uniformly among the clear headings other
 //!   than the reverse.
+//! * [`AsvNode`] — the `asv` node's handler: decides when its vehicle is due (it reached its
+//!   goal, or the move's time is up), plans from its own pose and the other vehicles' poses,
+//!   and publishes the goal and a claim (also its heartbeat); with a `mavros` bridge it also
+//!   turns the autopilot's fixes into the vehicle's pose.
 //! * [`AsvParams`] — the `asv` node's parameters.
 //!
-//! Motion itself (mini-moves, blocking) belongs to the world; a real ASV's autopilot replaces
-//! it, while this planner keeps sending the same commands.
-//!
-//! | direction | topic | what |
-//! |---|---|---|
-//! | in | `/map` | the navigation grid |
-//! | in | `pose` | the vehicle's cell |
-//! | out | `command` | next heading and promised reward |
+//! Motion itself (mini-moves, blocking) belongs to the vehicle: the world for a simulated
+//! one, the autopilot for a real one.
 //!
 //! ```
 //! use hetpatrol_asv::RandomNonRedundant;
@@ -27,8 +25,12 @@
 //! ```
 #![warn(missing_docs)]
 
+mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
+
+pub use hetpatrol_protocol::Bridge;
+pub use node::{goal_along, AsvConfig, AsvInput, AsvNode, AsvOutput};
 
 use hetpatrol_grid::{Cell, GridMap, Heading};
 use hetpatrol_params::{Invalid, Validate};
@@ -36,29 +38,59 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+/// The ASV planners.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AsvPlanner {
+    /// The thesis's random non-redundant mover.
+    #[default]
+    Random,
+}
+
 /// `asv` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AsvParams {
     /// Planner: `random` (the thesis's random non-redundant mover).
-    pub planner: String,
+    pub planner: AsvPlanner,
     /// Cells checked ahead along the heading; 4, twice the move, as the thesis datasets used.
     pub lookahead: u32,
+    /// How the vehicle is reached: `sim`, `ros` or `mavros`.
+    pub bridge: Bridge,
+    /// The claim goes out again every this many seconds: the planner's heartbeat.
+    pub heartbeat_s: f64,
+    /// Without lockstep: a vehicle that has not reached its goal after this many times the
+    /// move's expected duration gets a new one.
+    pub goal_timeout_factor: f64,
 }
 
 impl Default for AsvParams {
     fn default() -> Self {
         AsvParams {
-            planner: "random".to_owned(),
+            planner: AsvPlanner::Random,
             lookahead: 4,
+            bridge: Bridge::Sim,
+            heartbeat_s: 1.0,
+            goal_timeout_factor: 3.0,
         }
     }
 }
 
 impl Validate for AsvParams {
     fn validate(&self) -> Result<(), Invalid> {
-        if self.planner != "random" {
-            return Err(Invalid::new("planner", &self.planner, "must be `random`"));
+        if !self.heartbeat_s.is_finite() || self.heartbeat_s <= 0.0 {
+            return Err(Invalid::new(
+                "heartbeat_s",
+                self.heartbeat_s,
+                "must be a positive number of seconds",
+            ));
+        }
+        if !self.goal_timeout_factor.is_finite() || self.goal_timeout_factor < 1.0 {
+            return Err(Invalid::new(
+                "goal_timeout_factor",
+                self.goal_timeout_factor,
+                "must be at least 1",
+            ));
         }
         if !(1..=64).contains(&self.lookahead) {
             return Err(Invalid::new(
@@ -235,14 +267,16 @@ mod tests {
             .to_string()
             .contains("lookahead"));
         let p = AsvParams {
-            planner: "greedy".into(),
+            heartbeat_s: 0.0,
             ..AsvParams::default()
         };
         assert!(p
             .validate()
-            .expect_err("unknown")
+            .expect_err("zero")
             .to_string()
-            .contains("planner"));
+            .contains("heartbeat_s"));
+        let unknown: Result<AsvPlanner, _> = serde_json::from_str("\"greedy\"");
+        assert!(unknown.is_err());
     }
 
     proptest! {

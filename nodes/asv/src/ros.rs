@@ -1,198 +1,152 @@
-//! The `asv` node: one per vehicle, in namespace `/asv_k`, running the
-//! [`RandomNonRedundant`] planner over DDS.
+//! The `asv` node: one per vehicle, in namespace `/asv_k`, the [`AsvNode`] planner over DDS.
 //!
 //! | direction | topic | type | QoS |
 //! |---|---|---|---|
-//! | in | `/world/event` | `hetpatrol_msgs/WorldEvent` | map |
-//! | out | `command` (`/asv_k/command`) | `hetpatrol_msgs/AsvCommand` | command |
+//! | in | `/tf` | `tf2_msgs/TFMessage`: every vehicle's pose (its own, with `bridge: sim`) | tf |
+//! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim`: the other planners' goals | command |
+//! | in | `pose`, `fix` (`bridge: ros`) | `geometry_msgs/PoseStamped`, `sensor_msgs/NavSatFix` | sensor, best effort |
+//! | in | `mavros/global_position/global` (`bridge: mavros`) | `sensor_msgs/NavSatFix` | sensor best effort |
+//! | out | `goal`, `goal/fix` | `geometry_msgs/PoseStamped` (map), `sensor_msgs/NavSatFix` | command |
+//! | out | `/fleet/claims` | `hetpatrol_msgs/GoalClaim` (every decision, then every `heartbeat_s`) | command |
+//! | out | `mavros/setpoint_raw/global` (`bridge: mavros`) | `mavros_msgs/GlobalPositionTarget` | command |
+//! | out | `/tf`, `pose`, `fix` (bridged vehicles) | the vehicle's pose from its fix | tf, sensor |
 //!
-//! Whenever a state says the ASV fleet owes its commands, the node plans from its cell with
-//! the other ASVs' cells of that same state as obstacles, exactly as the headless bus does, and
-//! answers with the state's stamp. Its random stream is `stream_seed(seed, "asv", k)`.
-//! Pose, fix and samples come from the vehicle (the world in simulation), not from here.
+//! The map, the fleet and the vehicle speeds come from the `world_sim` section of the shared
+//! params file; the planner's random stream is `stream_seed(seed, "asv", k)`.
+use std::ops::ControlFlow;
 use std::time::Duration;
 
-use futures::stream::{select, StreamExt};
-use hetpatrol_grid::{stream_seed, Cell, GridMap};
-use hetpatrol_msgs::hetpatrol_msgs::{
-    AsvCommand as AsvCommandMsg, WorldEvent, COMMAND_TOPIC, WORLD_EVENT_TOPIC,
+use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
+use hetpatrol_msgs::tf2_msgs::TFMessage;
+use hetpatrol_msgs::topics;
+use hetpatrol_protocol::{AgentId, AgentKind};
+use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::{
+    Error, Incoming, Inputs, NodeSetup, VehicleIn, VehicleMsg, VehicleOut, WallClock,
 };
-use hetpatrol_msgs::std_msgs::Header;
-use hetpatrol_shell::convert::Reject;
-use hetpatrol_shell::{publish, qos, Error, NodeSetup};
+use hetpatrol_world::WorldParams;
 
-use crate::{AsvParams, RandomNonRedundant};
+use crate::{AsvConfig, AsvInput, AsvNode, AsvOutput, AsvParams};
 
-pub use hetpatrol_shell::sim::ACTION_HOLD;
-
-/// The fleet's cells in a state, checked against the map; `k` must be one of them.
-///
-/// # Errors
-/// [`Reject`] for an inconsistent state, an ASV off the map or a fleet without ASV `k`.
-pub fn fleet_cells(map: &GridMap, ev: &WorldEvent, k: usize) -> Result<Vec<Cell>, Reject> {
-    ev.check().map_err(|e| Reject::Refused(e.to_string()))?;
-    if k >= ev.asvs() {
-        return Err(Reject::Refused(format!(
-            "the world has {} ASVs, this is asv_{k}",
-            ev.asvs()
-        )));
-    }
-    let cells: Vec<Cell> = ev
-        .asv_rows
-        .iter()
-        .zip(&ev.asv_cols)
-        .map(|(&r, &c)| Cell::new(r, c))
-        .collect();
-    if let Some(&c) = cells.iter().find(|&&c| !map.contains(c)) {
-        return Err(Reject::OffMap(c));
-    }
-    Ok(cells)
+enum In {
+    Tf(TFMessage),
+    Claim(GoalClaim),
+    Vehicle(VehicleMsg),
 }
 
-/// The planner's answer to a state, as the message the world expects.
-pub fn plan_command(
-    planner: &mut RandomNonRedundant,
-    map: &GridMap,
-    cells: &[Cell],
-    k: usize,
-    agent_id: &str,
-    ev: &WorldEvent,
-) -> AsvCommandMsg {
-    let others: Vec<Cell> = cells
-        .iter()
-        .enumerate()
-        .filter(|&(j, _)| j != k)
-        .map(|(_, &c)| c)
-        .collect();
-    let heading = planner.plan(map, cells[k], &others);
-    AsvCommandMsg {
-        header: Header::map(ev.header.stamp),
-        agent_id: agent_id.to_owned(),
-        action: heading.map_or(ACTION_HOLD, |h| h.action()),
-        promised_reward: 0.0,
-    }
-}
-
-/// The ASV index of a namespace token `asv_k`.
+/// The agent of a node's namespace token (`asv_3`), which must be of `kind`.
 ///
 /// # Errors
-/// [`Error::Args`] when the namespace is not `/asv_<k>`.
-pub fn asv_index(token: &str) -> Result<usize, Error> {
-    token
-        .strip_prefix(hetpatrol_msgs::topics::ASV_PREFIX)
-        .and_then(|k| k.parse().ok())
+/// [`Error::Args`] when it is not.
+pub fn agent_of(token: &str, kind: AgentKind) -> Result<AgentId, Error> {
+    AgentId::parse(token)
+        .ok()
+        .filter(|a| a.kind == kind)
         .ok_or_else(|| {
             Error::Args(format!(
-                "an ASV node runs in namespace /asv_<k>, not {token:?}"
+                "this node runs in a vehicle's namespace, /{}<k>, not {token:?}",
+                kind.prefix()
             ))
         })
 }
 
-/// Runs ASV node `k` (from its namespace) until the world's last state or shutdown.
+/// Runs ASV node `k` (from its namespace) until shutdown.
 ///
 /// # Errors
-/// Setup failures or DDS errors.
+/// Setup failures.
 pub fn run(setup: &NodeSetup) -> Result<(), Error> {
-    let agent_id = setup.namespace_token().to_owned();
-    let k = asv_index(&agent_id)?;
+    let agent = agent_of(setup.namespace_token(), AgentKind::Asv)?;
     let params: AsvParams = setup.node_params("asv")?;
-    let world: hetpatrol_shell::WorldSection = setup.params.node("world_sim", "")?;
-    let map = hetpatrol_shell::convert::load_map(&world.map_file, world.cell_size_m)?;
-    let mut planner = RandomNonRedundant::new(params.lookahead, 0);
-    planner.reset(stream_seed(world.seed, "asv", k as u64));
-
+    let world: WorldParams = setup.params.node("world_sim", "")?;
+    let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
+    if !roster.contains(agent) {
+        return Err(Error::Setup(format!(
+            "{agent} is not in this fleet ({} ASVs)",
+            roster.asvs
+        )));
+    }
+    let loaded = world
+        .map_source()
+        .load()
+        .map_err(|e| Error::Setup(format!("{agent}: loading the map: {e}")))?;
+    let georef = loaded.georef.clone();
+    let bridge = params.bridge;
+    let mut core = AsvNode::new(
+        loaded,
+        roster,
+        params,
+        AsvConfig {
+            agent,
+            lockstep: setup.lockstep(),
+            seed: world.seed,
+            kinematics: world.kinematics(),
+        },
+    );
     let mut node = setup.node()?;
-    let rejects = node.rejects().clone();
     let name = node.name().to_owned();
-    let cmd_pub = node.publisher::<AsvCommandMsg>(COMMAND_TOPIC, qos::command())?;
-    let cmd_topic = node.resolve(COMMAND_TOPIC);
-    let events = node.subscription::<WorldEvent>(WORLD_EVENT_TOPIC, qos::map())?;
-    let ticks = smol::Timer::interval(Duration::from_millis(50)).map(|_| None);
-    let mut inputs = select(events.async_stream().map(Some).boxed_local(), ticks);
-    let mut last: Option<u64> = None;
-    smol::block_on(async {
-        while let Some(input) = inputs.next().await {
-            let ev = match input {
-                None if setup.shutdown.requested() => return Ok(()),
-                None => continue,
-                Some(Err(e)) => {
-                    rejects.reject(&name, WORLD_EVENT_TOPIC, "undecodable", &e);
-                    continue;
+    let rejects = node.rejects().clone();
+    let outs = VehicleOut::new(&mut node, agent, bridge, georef.clone())?;
+    let ins = VehicleIn::new(&mut node, agent, bridge)?;
+    let tf = node.subscription(&topics::TF, None)?;
+    let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
+    let mut inputs = Inputs::new();
+    inputs.add(&tf, In::Tf);
+    inputs.add(&claims, In::Claim);
+    ins.add_to(&mut inputs, In::Vehicle);
+    let clock = WallClock::new();
+    let mut out = Vec::new();
+    tracing::info!(node = %name, %agent, ?bridge, "planner ready");
+    inputs.run(&setup.shutdown, |item| {
+        // Which topic a refusal by the core is about.
+        let from = match &item {
+            Incoming::Msg(In::Tf(_)) => topics::TF.name,
+            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Vehicle(VehicleMsg::Pose(_))) => ins.pose_topic(),
+            Incoming::Msg(In::Vehicle(VehicleMsg::Fix(_))) => ins.fix_topic(),
+            _ => "(clock)",
+        };
+        match item {
+            Incoming::Msg(In::Tf(m)) => {
+                let (poses, bad) = cv::poses_from_tf(&georef, &m);
+                for r in bad {
+                    rejects.refuse(&name, topics::TF.name, &r);
                 }
-                Some(Ok((ev, _))) => ev,
-            };
-            if ev.done {
-                return Ok(());
-            }
-            if last.is_some_and(|l| ev.event_count <= l) || !ev.asv_waiting {
-                continue;
-            }
-            let cells = match fleet_cells(&map, &ev, k) {
-                Ok(c) => c,
-                Err(r) => {
-                    rejects.reject(&name, WORLD_EVENT_TOPIC, r.kind(), &r);
-                    continue;
+                if !poses.is_empty() {
+                    core.handle(AsvInput::Poses(&poses), &mut out);
                 }
-            };
-            last = Some(ev.event_count);
-            let msg = plan_command(&mut planner, &map, &cells, k, &agent_id, &ev);
-            publish(&cmd_pub, &cmd_topic, msg)?;
+            }
+            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
+                Ok(c) => core.handle(AsvInput::Claim(&c), &mut out),
+                Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
+            },
+            Incoming::Msg(In::Vehicle(VehicleMsg::Pose(m))) => {
+                match cv::pose_from_msg(&georef, agent, &m) {
+                    Ok(p) => {
+                        outs.pose(&p);
+                        core.handle(AsvInput::Poses(std::slice::from_ref(&p)), &mut out);
+                    }
+                    Err(r) => rejects.refuse(&name, ins.pose_topic(), &r),
+                }
+            }
+            Incoming::Msg(In::Vehicle(VehicleMsg::Fix(m))) => match cv::latlon_from_fix(&m) {
+                Ok((stamp, at)) => core.handle(AsvInput::Fix { stamp, at }, &mut out),
+                Err(r) => rejects.refuse(&name, ins.fix_topic(), &r),
+            },
+            Incoming::Undecodable { topic, error } => {
+                rejects.reject(&name, &topic, "undecodable", &error)
+            }
+            Incoming::Tick => {}
         }
-        Ok(())
-    })
-}
-
-/// The part of `world_sim`'s parameters every planner needs: the map and the fleet seed.
-#[cfg(test)]
-#[allow(clippy::unwrap_used)]
-mod tests {
-    use super::*;
-    use hetpatrol_msgs::builtin_interfaces::Time;
-
-    fn state(rows: Vec<i32>, cols: Vec<i32>) -> WorldEvent {
-        WorldEvent {
-            header: Header::map(Time { sec: 2, nanosec: 0 }),
-            asv_samples: vec![0; rows.len()],
-            asv_rows: rows,
-            asv_cols: cols,
-            asv_waiting: true,
-            ..WorldEvent::default()
+        core.handle(AsvInput::Wall(clock.secs()), &mut out);
+        for o in out.drain(..) {
+            match o {
+                AsvOutput::Goal(g) => outs.goal(&g),
+                AsvOutput::Claim(c) => outs.claim(&c),
+                AsvOutput::Pose(p) => outs.pose(&p),
+                AsvOutput::Rejected(r) => rejects.refuse(&name, from, &r),
+            }
         }
-    }
-
-    #[test]
-    fn plans_like_the_headless_bus() {
-        let map = GridMap::from_text(&"1 1 1 1 1 1 1 1 1 1\n".repeat(10)).unwrap();
-        let ev = state(vec![5, 5], vec![2, 6]);
-        let cells = fleet_cells(&map, &ev, 0).unwrap();
-        let mut a = RandomNonRedundant::new(4, 9);
-        let mut b = RandomNonRedundant::new(4, 9);
-        let msg = plan_command(&mut a, &map, &cells, 0, "asv_0", &ev);
-        let want = b.plan(&map, Cell::new(5, 2), &[Cell::new(5, 6)]);
-        assert_eq!(Some(msg.action), want.map(|h| h.action()));
-        assert_eq!(msg.header.stamp, ev.header.stamp);
-        assert!(msg.validate().is_ok());
-    }
-
-    #[test]
-    fn bad_states_are_rejected() {
-        let map = GridMap::from_text("1 1\n1 1\n").unwrap();
-        assert_eq!(
-            fleet_cells(&map, &state(vec![0], vec![9]), 0)
-                .unwrap_err()
-                .kind(),
-            "off_map"
-        );
-        assert_eq!(
-            fleet_cells(&map, &state(vec![0], vec![0]), 3)
-                .unwrap_err()
-                .kind(),
-            "refused"
-        );
-        let mut bad = state(vec![0, 1], vec![0]);
-        bad.asv_samples = vec![0, 0];
-        assert!(fleet_cells(&map, &bad, 0).is_err());
-        assert_eq!(asv_index("asv_12").unwrap(), 12);
-        assert!(asv_index("drone_1").is_err());
-    }
+        ControlFlow::Continue(Duration::from_millis(100))
+    });
+    Ok(())
 }

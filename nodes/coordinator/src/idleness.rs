@@ -36,16 +36,17 @@ pub struct Idleness {
     update_only_with_asv: bool,
     disk: Disk,
     square: Square,
-    rho_asv: Vec<u16>,
-    rho_drone: Vec<u16>,
+    rho_asv: Vec<u32>,
+    rho_drone: Vec<u32>,
     touched: Vec<usize>,
 }
 
 /// Which agents acted in an event and where they are now.
 #[derive(Clone, Copy, Debug)]
 pub struct Acted<'a> {
-    /// Whether the ASV fleet moved.
-    pub asv_moved: bool,
+    /// Per ASV, whether it moved (or held and sampled) in this event: every ASV when the
+    /// fleet moves together.
+    pub asv_acted: &'a [bool],
     /// Every ASV's cell after the event.
     pub asvs: &'a [Cell],
     /// Every drone's cell after the event.
@@ -57,7 +58,7 @@ pub struct Acted<'a> {
 /// Rewards earned in one event; `None` for agents that did not act.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Rewards {
-    /// Per ASV (eq. 4), when the fleet moved.
+    /// Per ASV (eq. 4), when it moved.
     pub asv: Vec<Option<f64>>,
     /// Per drone (eq. 9), when it photographed.
     pub drone: Vec<Option<f64>>,
@@ -124,11 +125,12 @@ impl Idleness {
         lambda: f64,
         rewards: &mut Rewards,
     ) {
+        let asv_moved = acted.asv_acted.iter().any(|&a| a);
         let drones_acted = acted.drone_acted.iter().any(|&a| a);
-        if acted.asv_moved {
+        if asv_moved {
             Self::age(&mut self.asv, &self.water_indices, self.tau);
         }
-        if acted.asv_moved || (drones_acted && !self.update_only_with_asv) {
+        if asv_moved || (drones_acted && !self.update_only_with_asv) {
             Self::age(&mut self.total, &self.water_indices, self.tau);
         }
         self.count_redundancy(map, acted.asvs, acted.drones);
@@ -137,63 +139,135 @@ impl Idleness {
         rewards.asv.resize(acted.asvs.len(), None);
         rewards.drone.clear();
         rewards.drone.resize(acted.drones.len(), None);
-        if acted.asv_moved {
-            for (k, &cell) in acted.asvs.iter().enumerate() {
-                let r: f64 = self
-                    .disk
-                    .water_indices(map, cell)
-                    .map(|i| {
-                        let rho = f64::from(self.rho_asv[i].max(1));
-                        f64::from(self.asv[i]) * (f64::from(importance[i]) + lambda) / rho
-                    })
-                    .sum();
-                rewards.asv[k] = Some(r);
-            }
-        }
-        for (k, &cell) in acted.drones.iter().enumerate() {
-            if !acted.drone_acted.get(k).copied().unwrap_or(false) {
-                continue;
-            }
-            let r: f64 = self
-                .square
-                .water_indices(map, cell)
-                .map(|i| {
-                    let rho =
-                        f64::from(self.rho_drone[i].max(1)) * f64::from(self.rho_asv[i].max(1));
-                    f64::from(self.total[i]) / rho
-                })
-                .sum();
-            rewards.drone[k] = Some(r);
-        }
-
-        if acted.asv_moved {
-            for &cell in acted.asvs {
-                for i in self.disk.water_indices(map, cell) {
-                    self.asv[i] = 0.0;
-                    self.total[i] = 0.0;
-                }
+        for (k, &cell) in acted.asvs.iter().enumerate() {
+            if acted.asv_acted.get(k).copied().unwrap_or(false) {
+                rewards.asv[k] = Some(self.asv_reward(map, cell, importance, lambda));
             }
         }
         for (k, &cell) in acted.drones.iter().enumerate() {
             if acted.drone_acted.get(k).copied().unwrap_or(false) {
-                for i in self.square.water_indices(map, cell) {
-                    self.total[i] = 0.0;
-                }
+                rewards.drone[k] = Some(self.drone_reward(map, cell));
+            }
+        }
+        for (k, &cell) in acted.asvs.iter().enumerate() {
+            if acted.asv_acted.get(k).copied().unwrap_or(false) {
+                self.reset_asv(map, cell);
+            }
+        }
+        for (k, &cell) in acted.drones.iter().enumerate() {
+            if acted.drone_acted.get(k).copied().unwrap_or(false) {
+                self.reset_drone(map, cell);
             }
         }
         self.clear_redundancy();
     }
 
+    /// Eq. 4 for an ASV at `cell`, with the redundancy counted last.
+    fn asv_reward(&self, map: &GridMap, cell: Cell, importance: &[f32], lambda: f64) -> f64 {
+        self.disk
+            .water_indices(map, cell)
+            .map(|i| {
+                let rho = f64::from(self.rho_asv[i].max(1));
+                f64::from(self.asv[i]) * (f64::from(importance[i]) + lambda) / rho
+            })
+            .sum()
+    }
+
+    /// Eq. 9 for a drone photographing at `cell`, with the redundancy counted last.
+    fn drone_reward(&self, map: &GridMap, cell: Cell) -> f64 {
+        self.square
+            .water_indices(map, cell)
+            .map(|i| {
+                let rho = f64::from(self.rho_drone[i].max(1)) * f64::from(self.rho_asv[i].max(1));
+                f64::from(self.total[i]) / rho
+            })
+            .sum()
+    }
+
+    fn reset_asv(&mut self, map: &GridMap, cell: Cell) {
+        for i in self.disk.water_indices(map, cell) {
+            self.asv[i] = 0.0;
+            self.total[i] = 0.0;
+        }
+    }
+
+    fn reset_drone(&mut self, map: &GridMap, cell: Cell) {
+        for i in self.square.water_indices(map, cell) {
+            self.total[i] = 0.0;
+        }
+    }
+
+    /// Wall time: both maps age by these amounts (capped at 1), the rates times the time
+    /// that passed.
+    pub fn age_by(&mut self, asv: f32, total: f32) {
+        Self::age(&mut self.asv, &self.water_indices, asv);
+        Self::age(&mut self.total, &self.water_indices, total);
+    }
+
+    /// Wall time: an ASV reached `cell`. Pays eq. 4 against `importance` with redundancy
+    /// from every vehicle's current cell, then resets its disk in both maps.
+    pub fn asv_arrived(
+        &mut self,
+        map: &GridMap,
+        cell: Cell,
+        positions: (&[Cell], &[Cell]),
+        importance: &[f32],
+        lambda: f64,
+    ) -> f64 {
+        self.count_redundancy(map, positions.0, positions.1);
+        let r = self.asv_reward(map, cell, importance, lambda);
+        self.reset_asv(map, cell);
+        self.clear_redundancy();
+        r
+    }
+
+    /// Wall time: a drone photographed at `cell`. Pays eq. 9 with redundancy from every
+    /// vehicle's current cell, then resets its square in the total map.
+    pub fn drone_photographed(
+        &mut self,
+        map: &GridMap,
+        cell: Cell,
+        positions: (&[Cell], &[Cell]),
+    ) -> f64 {
+        self.count_redundancy(map, positions.0, positions.1);
+        let r = self.drone_reward(map, cell);
+        self.reset_drone(map, cell);
+        self.clear_redundancy();
+        r
+    }
+
+    /// Replaces both maps by recovered ones (a restarted coordinator picks up the maps it
+    /// published). Values are clamped to `[0, 1]` and land is kept at 0.
+    ///
+    /// # Errors
+    /// When either map does not have the grid's size.
+    pub fn restore(&mut self, asv: &[f32], total: &[f32]) -> Result<(), String> {
+        if asv.len() != self.asv.len() || total.len() != self.total.len() {
+            return Err(format!(
+                "idleness maps of {} and {} cells for a grid of {}",
+                asv.len(),
+                total.len(),
+                self.asv.len()
+            ));
+        }
+        for i in 0..self.asv.len() {
+            let w = self.water[i];
+            self.asv[i] = if w { asv[i].clamp(0.0, 1.0) } else { 0.0 };
+            self.total[i] = if w { total[i].clamp(0.0, 1.0) } else { 0.0 };
+        }
+        Ok(())
+    }
+
     fn count_redundancy(&mut self, map: &GridMap, asvs: &[Cell], drones: &[Cell]) {
         for &cell in asvs {
             for i in self.disk.water_indices(map, cell) {
-                self.rho_asv[i] += 1;
+                self.rho_asv[i] = self.rho_asv[i].saturating_add(1);
                 self.touched.push(i);
             }
         }
         for &cell in drones {
             for i in self.square.water_indices(map, cell) {
-                self.rho_drone[i] += 1;
+                self.rho_drone[i] = self.rho_drone[i].saturating_add(1);
                 self.touched.push(i);
             }
         }
@@ -262,7 +336,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: true,
+                asv_acted: &[true; 1],
                 asvs: &asv_at(0),
                 drones: &[Cell::new(0, 4)],
                 drone_acted: &[false],
@@ -276,7 +350,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: false,
+                asv_acted: &[false; 1],
                 asvs: &asv_at(0),
                 drones: &[Cell::new(0, 4)],
                 drone_acted: &[true],
@@ -295,7 +369,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: true,
+                asv_acted: &[true; 1],
                 asvs: &asv_at(1),
                 drones: &[Cell::new(0, 4)],
                 drone_acted: &[false],
@@ -328,7 +402,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: true,
+                asv_acted: &[true; 1],
                 asvs: &[Cell::new(0, 0)],
                 drones: &[Cell::new(0, 2)],
                 drone_acted: &[false],
@@ -340,7 +414,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: false,
+                asv_acted: &[false; 1],
                 asvs: &[Cell::new(0, 0)],
                 drones: &[Cell::new(0, 2)],
                 drone_acted: &[true],
@@ -363,7 +437,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: true,
+                asv_acted: &[true; 2],
                 asvs: &asvs,
                 drones: &[],
                 drone_acted: &[],
@@ -379,7 +453,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: true,
+                asv_acted: &[true; 2],
                 asvs: &asvs,
                 drones: &[],
                 drone_acted: &[],
@@ -405,7 +479,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: false,
+                asv_acted: &[false; 1],
                 asvs: &[Cell::new(2, 2)],
                 drones: &drones,
                 drone_acted: &[true, false],
@@ -425,7 +499,7 @@ mod tests {
         idl.update(
             &map,
             Acted {
-                asv_moved: false,
+                asv_acted: &[false; 2],
                 asvs: &asvs,
                 drones: &[Cell::new(2, 2)],
                 drone_acted: &[true],
@@ -448,7 +522,7 @@ mod tests {
             idl.update(
                 &map,
                 Acted {
-                    asv_moved: k % 2 == 0,
+                    asv_acted: &[k % 2 == 0; 1],
                     asvs: &[c],
                     drones: &[Cell::new(4 - c.row, c.col)],
                     drone_acted: &[k % 3 == 0],

@@ -8,12 +8,9 @@
 //! * [`FleetMetrics`] — coverage, mean idleness and importance-weighted idleness.
 //! * [`CoordinatorParams`] — the `coordinator` node's parameters.
 //!
-//! | direction | topic | what |
-//! |---|---|---|
-//! | in | `/asv_k/pose`, `/drone_k/snapshot` | where agents acted |
-//! | in | `/importance_estimate` | ω̂ for eq. 4 |
-//! | out | `/idleness/asv`, `/idleness/total` | the maps |
-//! | out | `/asv_k/reward`, `/drone_k/reward`, `/fleet/metrics` | rewards and metrics |
+//! * [`CoordinatorNode`] — the `coordinator` node's handler: the maps from the vehicles'
+//!   poses, samples and snapshots and the estimate, per lockstep state or per second,
+//!   driven alike by the headless bus and the DDS shell.
 //!
 //! ```
 //! use hetpatrol_coordinator::{Acted, CoordinatorParams, Rewards};
@@ -21,7 +18,7 @@
 //! let map = GridMap::from_text("1 1 1 1 1\n")?;
 //! let mut idleness = CoordinatorParams::default().idleness(&map)?;
 //! let mut rewards = Rewards::default();
-//! let acted = Acted { asv_moved: true, asvs: &[Cell::new(0, 0)], drones: &[], drone_acted: &[] };
+//! let acted = Acted { asv_acted: &[true], asvs: &[Cell::new(0, 0)], drones: &[], drone_acted: &[] };
 //! idleness.update(&map, acted, &[0.0; 5], 1.0, &mut rewards);
 //! assert_eq!(idleness.asv()[0], 0.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -29,19 +26,29 @@
 #![warn(missing_docs)]
 
 pub mod idleness;
+mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
 
 use hetpatrol_grid::{Disk, GridMap, Square, VisitedMask};
 use hetpatrol_params::{Invalid, Validate};
+use hetpatrol_protocol::Kinematics;
 use serde::{Deserialize, Serialize};
 
 pub use idleness::{Acted, Idleness, Rewards};
+pub use node::{
+    CoordinatorConfig, CoordinatorInput, CoordinatorNode, CoordinatorOutput, MetricsReport,
+};
 
 /// `coordinator` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CoordinatorParams {
+    /// A vehicle whose pose (free running) or planner heartbeat has been silent this long,
+    /// wall seconds, is dropped from coordination until it comes back.
+    pub vehicle_timeout_s: f64,
+    /// Without lockstep: the idleness maps and metrics go out every this many seconds.
+    pub idleness_period_s: f64,
     /// τ: idleness gained per update (a cell saturates after 1/τ updates).
     pub forgetting_factor: f64,
     /// Drone-only events do not age total idleness.
@@ -57,6 +64,8 @@ pub struct CoordinatorParams {
 impl Default for CoordinatorParams {
     fn default() -> Self {
         CoordinatorParams {
+            vehicle_timeout_s: 5.0,
+            idleness_period_s: 1.0,
             forgetting_factor: 0.01,
             update_only_with_asv: false,
             influence_radius: 2.0,
@@ -89,6 +98,18 @@ impl Validate for CoordinatorParams {
                 "must be odd and in [1, 129]",
             )
         })?;
+        for (name, v) in [
+            ("vehicle_timeout_s", self.vehicle_timeout_s),
+            ("idleness_period_s", self.idleness_period_s),
+        ] {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(Invalid::new(
+                    name,
+                    v,
+                    "must be a positive number of seconds",
+                ));
+            }
+        }
         if !self.min_information_importance.is_finite() || self.min_information_importance < 0.0 {
             return Err(Invalid::new(
                 "min_information_importance",
@@ -115,6 +136,55 @@ impl CoordinatorParams {
             disk,
             square,
         ))
+    }
+
+    /// Wall time: how fast each map ages, per second, so that on average it ages as the
+    /// thesis's per-event rule does for this fleet. ASV idleness gains τ per ASV move
+    /// (`movement_length` cells at ASV speed); total idleness gains τ per event of the fleet,
+    /// whose rate is one ASV move plus, per drone, one photo per average flight. The
+    /// average flight is between two distinct water cells drawn uniformly, which is the
+    /// random planner's, and close for the others.
+    pub fn wall_rates(&self, map: &GridMap, kin: &Kinematics, drones: usize) -> IdlenessRates {
+        let tau = self.forgetting_factor;
+        let move_s = kin.asv_move_s();
+        let flight_s = kin.flight_s(mean_distance(map));
+        let events_per_s = 1.0 / move_s + drones as f64 / flight_s;
+        IdlenessRates {
+            asv_per_s: tau / move_s,
+            total_per_s: tau * events_per_s,
+            events_per_s,
+        }
+    }
+}
+
+/// How fast idleness ages in wall time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IdlenessRates {
+    /// ASV idleness gained per second.
+    pub asv_per_s: f64,
+    /// Total idleness gained per second.
+    pub total_per_s: f64,
+    /// The fleet's expected events per second behind `total_per_s`.
+    pub events_per_s: f64,
+}
+
+/// Mean distance in cells between two distinct water cells of `map` (every pair up to
+/// 4000 cells, an even subsample of them beyond).
+pub fn mean_distance(map: &GridMap) -> f64 {
+    let cells = map.water_cells();
+    let step = cells.len().div_ceil(4000).max(1);
+    let picked: Vec<_> = cells.iter().step_by(step).collect();
+    let (mut sum, mut n) = (0.0f64, 0u64);
+    for (i, a) in picked.iter().enumerate() {
+        for b in &picked[i + 1..] {
+            sum += a.distance(**b);
+            n += 1;
+        }
+    }
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
     }
 }
 

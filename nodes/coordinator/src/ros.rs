@@ -1,221 +1,60 @@
-//! The `coordinator` node: [`Idleness`] over DDS: idleness maps, rewards and fleet metrics.
+//! The `coordinator` node: the [`CoordinatorNode`] handler over DDS: idleness maps, rewards
+//! and fleet metrics.
 //!
 //! | direction | topic | type | QoS |
 //! |---|---|---|---|
-//! | in | `/world/event` | `hetpatrol_msgs/WorldEvent` | map |
+//! | in | `/tf` | `tf2_msgs/TFMessage`: where every vehicle is | tf |
+//! | in | `/asv_k/water_sample`, `/drone_k/snapshot` | who acted, and coverage | sensor |
 //! | in | `/importance_estimate/image` | `sensor_msgs/Image` `32FC1` (ω̂, stamped) | map |
-//! | in | `/world/ground_truth` | `std_msgs/Float32MultiArray` | map (for estimate errors) |
+//! | in | `/lockstep/tick` | `hetpatrol_msgs/LockstepTick` (lockstep only) | map |
+//! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim`: the planners' heartbeats | command |
+//! | in | `/world/ground_truth` | `std_msgs/Float32MultiArray` (simulation: estimate errors) | map |
+//! | in | `/clock` | `rosgraph_msgs/Clock` (sim time without lockstep) | clock |
 //! | out | `/idleness/asv`, `/idleness/total` | `std_msgs/Float32MultiArray` | map |
+//! | out | `/idleness/asv/image`, `/idleness/total/image` | `sensor_msgs/Image` `32FC1`, stamped | map |
 //! | out | `/asv_k/reward`, `/drone_k/reward` | `hetpatrol_msgs/AgentReward` | event |
-//! | out | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | command (the world's barrier) |
+//! | out | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | map |
 //!
-//! For every world state the node waits for the estimate of that same state (matched by
-//! stamp), then applies the event exactly as the headless bus does: ages and resets idleness
-//! around the agents that acted, pays eq. 4 / eq. 9 rewards against the estimate (plus λ),
-//! and publishes the maps, the rewards and the metrics. The metrics of a state are the
-//! world's go-ahead for the next event. Coverage comes from the visited cells the states
-//! report; the weighted idleness weighs by the estimate; estimate errors are filled in while
-//! a ground truth is known (simulation), NaN otherwise.
+//! Estimate errors in the metrics are filled in while a ground truth is known (simulation),
+//! NaN otherwise.
 use std::collections::BTreeMap;
+use std::ops::ControlFlow;
 use std::time::Duration;
 
-use futures::stream::{select_all, LocalBoxStream, StreamExt};
-use hetpatrol_grid::{Cell, GridMap, Square, VisitedMask};
-use hetpatrol_msgs::builtin_interfaces::Time;
+use hetpatrol_grid::{Square, VisitedMask};
 use hetpatrol_msgs::hetpatrol_msgs::{
-    AgentReward, FleetMetrics as FleetMetricsMsg, WorldEvent, FLEET_METRICS_TOPIC, REWARD_TOPIC,
-    WORLD_EVENT_TOPIC,
+    AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick, WaterSample,
 };
-use hetpatrol_msgs::sensor_msgs::{Image, IMPORTANCE_ESTIMATE_IMAGE_TOPIC};
-use hetpatrol_msgs::std_msgs::{
-    Float32MultiArray, Header, ASV_IDLENESS_TOPIC, GROUND_TRUTH_TOPIC, TOTAL_IDLENESS_TOPIC,
+use hetpatrol_msgs::rosgraph_msgs::Clock;
+use hetpatrol_msgs::sensor_msgs::Image;
+use hetpatrol_msgs::std_msgs::{Float32MultiArray, Header, FRAME_MAP};
+use hetpatrol_msgs::tf2_msgs::TFMessage;
+use hetpatrol_msgs::topics;
+use hetpatrol_protocol::{AgentId, AgentKind, Stamp, VehiclePose};
+use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, WallClock};
+use hetpatrol_world::WorldParams;
+
+use crate::{
+    CoordinatorConfig, CoordinatorInput, CoordinatorNode, CoordinatorOutput, CoordinatorParams,
+    MetricsReport,
 };
-use hetpatrol_msgs::topics::{asv_id, drone_id, vehicle_topic};
-use hetpatrol_shell::convert::{self, Reject};
-use hetpatrol_shell::ros2_client::{MessageInfo, Publisher, ReadError};
-use hetpatrol_shell::{publish, qos, Error, NodeSetup};
 
-use crate::{Acted, CoordinatorParams, FleetMetrics, Idleness, Rewards};
-
-/// The coordinator's state apart from DDS: applies world states with their estimates.
-#[derive(Debug)]
-pub struct Coordinator {
-    map: std::sync::Arc<GridMap>,
-    idleness: Idleness,
-    visited: VisitedMask,
-    rewards: Rewards,
-    lambda: f64,
-    asvs: Vec<Cell>,
-    drones: Vec<Cell>,
-    acted: Vec<bool>,
-    /// Metrics after each state applied, in order.
-    pub history: Vec<FleetMetricsMsg>,
+enum In {
+    Tf(TFMessage),
+    Sample(AgentId, WaterSample),
+    Snapshot(AgentId, DroneSnapshot),
+    Tick(LockstepTick),
+    Estimate(Image),
+    Truth(Float32MultiArray),
+    Claim(GoalClaim),
+    Clock(Clock),
 }
 
-/// The fleet's cells of a state.
-///
-/// # Errors
-/// [`Reject`] for an inconsistent state or a vehicle off the map.
-pub fn state_cells(map: &GridMap, ev: &WorldEvent) -> Result<(Vec<Cell>, Vec<Cell>), Reject> {
-    ev.check().map_err(|e| Reject::Refused(e.to_string()))?;
-    let cells = |rows: &[i32], cols: &[i32]| -> Result<Vec<Cell>, Reject> {
-        rows.iter()
-            .zip(cols)
-            .map(|(&r, &c)| {
-                let cell = Cell::new(r, c);
-                if map.contains(cell) {
-                    Ok(cell)
-                } else {
-                    Err(Reject::OffMap(cell))
-                }
-            })
-            .collect()
-    };
-    Ok((
-        cells(&ev.asv_rows, &ev.asv_cols)?,
-        cells(&ev.drone_rows, &ev.drone_cols)?,
-    ))
-}
-
-impl Coordinator {
-    /// A coordinator over `map`; `drone_square` marks whole camera squares visited.
-    ///
-    /// # Errors
-    /// [`Error::Setup`] for parameters out of range.
-    pub fn new(
-        map: std::sync::Arc<GridMap>,
-        params: &CoordinatorParams,
-        drone_square: Option<Square>,
-    ) -> Result<Coordinator, Error> {
-        let idleness = params
-            .idleness(&map)
-            .map_err(|e| Error::Setup(e.to_string()))?;
-        Ok(Coordinator {
-            visited: VisitedMask::new(&map, drone_square),
-            idleness,
-            rewards: Rewards::default(),
-            lambda: params.min_information_importance,
-            asvs: Vec::new(),
-            drones: Vec::new(),
-            acted: Vec::new(),
-            history: Vec::new(),
-            map,
-        })
-    }
-
-    /// The idleness maps.
-    pub fn idleness(&self) -> &Idleness {
-        &self.idleness
-    }
-
-    /// The rewards of the last event.
-    pub fn rewards(&self) -> &Rewards {
-        &self.rewards
-    }
-
-    /// The visited mask built from the states.
-    pub fn visited(&self) -> &VisitedMask {
-        &self.visited
-    }
-
-    /// Applies state `ev` with the estimate of that state; `truth`, when known, scores the
-    /// estimate. Returns the metrics.
-    ///
-    /// # Errors
-    /// [`Reject`] for a state that does not fit the map or the estimate.
-    pub fn apply(
-        &mut self,
-        ev: &WorldEvent,
-        estimate: &[f32],
-        truth: Option<&[f32]>,
-    ) -> Result<FleetMetricsMsg, Reject> {
-        let (asvs, drones) = state_cells(&self.map, ev)?;
-        if estimate.len() != self.map.rows() * self.map.cols() {
-            return Err(Reject::WrongShape {
-                what: "estimate",
-                expected: (self.map.rows() * self.map.cols()).to_string(),
-                found: estimate.len().to_string(),
-            });
-        }
-        let map = &*self.map;
-        self.asvs = asvs;
-        self.drones = drones;
-        self.acted.clone_from(&ev.drone_captured);
-        if ev.event_count > 0 {
-            for (&r, &c) in ev.sample_rows.iter().zip(&ev.sample_cols) {
-                self.visited.mark_sample(map, Cell::new(r, c));
-            }
-            for (k, &d) in self.drones.iter().enumerate() {
-                if self.acted[k] {
-                    self.visited.mark_snapshot(map, d);
-                }
-            }
-            self.idleness.update(
-                map,
-                Acted {
-                    asv_moved: ev.asv_moved,
-                    asvs: &self.asvs,
-                    drones: &self.drones,
-                    drone_acted: &self.acted,
-                },
-                estimate,
-                self.lambda,
-                &mut self.rewards,
-            );
-        } else {
-            self.rewards.asv = vec![None; self.asvs.len()];
-            self.rewards.drone = vec![None; self.drones.len()];
-        }
-        let m = FleetMetrics::measure(map, &self.idleness, &self.visited, estimate);
-        let scores = truth
-            .filter(|t| t.len() == estimate.len())
-            .map(|t| estimate_errors(estimate, t, map.water_mask()));
-        let (mse, rmse, w_rmse) = scores.unwrap_or((f32::NAN, f32::NAN, f32::NAN));
-        let msg = FleetMetricsMsg {
-            header: Header::map(ev.header.stamp),
-            event_index: ev.event_count.saturating_sub(1),
-            sim_time: ev.sim_time,
-            coverage: m.coverage as f32,
-            mean_asv_idleness: m.mean_asv_idleness as f32,
-            mean_total_idleness: m.mean_total_idleness as f32,
-            weighted_idleness: m.weighted_idleness as f32,
-            estimate_mse: mse,
-            estimate_rmse: rmse,
-            estimate_w_rmse: w_rmse,
-        };
-        self.history.push(msg.clone());
-        Ok(msg)
-    }
-}
-
-/// MSE, RMSE and importance-weighted RMSE of `p` against `y` over water (SYSTEM.md §8).
-fn estimate_errors(p: &[f32], y: &[f32], water: &[bool]) -> (f32, f32, f32) {
-    let (mut se, mut wse, mut wy, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
-    for i in 0..p.len() {
-        if water[i] {
-            let d = f64::from(p[i]) - f64::from(y[i]);
-            se += d * d;
-            wse += d * d * f64::from(y[i]);
-            wy += f64::from(y[i]);
-            n += 1;
-        }
-    }
-    if n == 0 {
-        return (f32::NAN, f32::NAN, f32::NAN);
-    }
-    let mse = se / n as f64;
-    let w = if wy > 0.0 {
-        (wse / wy).sqrt()
-    } else {
-        f64::NAN
-    };
-    (mse as f32, mse.sqrt() as f32, w as f32)
-}
-
+/// The estimator's drone-square setting, which the coordinator's coverage follows.
 #[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 struct EstimatorSection {
-    influence_side: usize,
     influence_drone_visited_map: bool,
 }
 
@@ -225,226 +64,235 @@ impl hetpatrol_params::Validate for EstimatorSection {
     }
 }
 
-enum Input {
-    Event(Result<(WorldEvent, MessageInfo), ReadError>),
-    Estimate(Result<(Image, MessageInfo), ReadError>),
-    Truth(Result<(Float32MultiArray, MessageInfo), ReadError>),
-    Tick,
+/// The metrics as a message.
+pub fn metrics_msg(m: &MetricsReport) -> FleetMetrics {
+    FleetMetrics {
+        header: Header {
+            stamp: cv::time_of(m.stamp),
+            frame_id: FRAME_MAP.to_owned(),
+        },
+        event_index: m.event_index,
+        sim_time: m.sim_time_s,
+        coverage: m.coverage as f32,
+        mean_asv_idleness: m.mean_asv_idleness as f32,
+        mean_total_idleness: m.mean_total_idleness as f32,
+        weighted_idleness: m.weighted_idleness as f32,
+        asvs_online: m.asvs_online,
+        drones_online: m.drones_online,
+        estimate_mse: m.estimate_mse as f32,
+        estimate_rmse: m.estimate_rmse as f32,
+        estimate_w_rmse: m.estimate_w_rmse as f32,
+    }
 }
 
-/// Runs the coordinator until the world's last state or shutdown; returns its final state.
+/// Runs the coordinator until shutdown; returns it as it ended.
 ///
 /// # Errors
-/// Setup failures or DDS errors.
-pub fn run(setup: &NodeSetup) -> Result<Coordinator, Error> {
+/// Setup failures.
+pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let params: CoordinatorParams = setup.node_params("coordinator")?;
-    let world: hetpatrol_shell::WorldSection = setup.params.node("world_sim", "")?;
+    let world: WorldParams = setup.params.node("world_sim", "")?;
     let est: EstimatorSection = setup.params.node("estimator", "")?;
-    let cell = world.cell_size_or_default();
-    let map = convert::load_map(&world.map_file, cell)?;
+    let drone: hetpatrol_drone::DroneParams = setup.params.node("drone_camera", "")?;
+    let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
+    let loaded = world
+        .map_source()
+        .load()
+        .map_err(|e| Error::Setup(format!("coordinator: loading the map: {e}")))?;
+    let (map, georef) = (loaded.map.clone(), loaded.georef.clone());
     let square = Square::new(params.influence_side).map_err(|e| Error::Setup(e.to_string()))?;
-    let _ = est.influence_side;
-    let mut coord = Coordinator::new(
+    let lockstep = setup.lockstep();
+    let sim_time = setup.use_sim_time();
+    let kin = world.kinematics();
+    let mut core = CoordinatorNode::new(
         map.clone(),
-        &params,
-        est.influence_drone_visited_map.then_some(square),
-    )?;
-    let (n_asv, n_drone) = (world.asv_starts.len(), world.drone_starts.len());
+        roster.clone(),
+        params
+            .idleness(&map)
+            .map_err(|e| Error::Setup(e.to_string()))?,
+        VisitedMask::new(&map, est.influence_drone_visited_map.then_some(square)),
+        CoordinatorConfig {
+            lockstep,
+            lambda: params.min_information_importance,
+            timeout_s: params.vehicle_timeout_s,
+            rates: params.wall_rates(&map, &kin, roster.drones as usize),
+            publish_period_s: params.idleness_period_s,
+            horizon_s: if lockstep {
+                kin.max_action_s(map.rows(), map.cols()) + 1.0
+            } else {
+                5.0 + params.idleness_period_s
+            },
+            camera: drone.noise,
+            camera_side: world.influence_side,
+        },
+    );
 
     let mut node = setup.node()?;
-    let rejects = node.rejects().clone();
     let name = node.name().to_owned();
-    let asv_idle_pub = node.publisher::<Float32MultiArray>(ASV_IDLENESS_TOPIC, qos::map())?;
-    let total_idle_pub = node.publisher::<Float32MultiArray>(TOTAL_IDLENESS_TOPIC, qos::map())?;
-    let metrics_pub = node.publisher::<FleetMetricsMsg>(FLEET_METRICS_TOPIC, qos::command())?;
-    let topic = |id: &str| {
-        vehicle_topic(id, REWARD_TOPIC).map_err(|e| Error::Setup(format!("topic name: {e}")))
-    };
-    let mut asv_reward: Vec<(String, Publisher<AgentReward>)> = Vec::new();
-    for k in 0..n_asv {
-        let id = asv_id(k);
-        let p = node.publisher(&topic(&id)?, qos::event())?;
-        asv_reward.push((id, p));
-    }
-    let mut drone_reward: Vec<(String, Publisher<AgentReward>)> = Vec::new();
-    for k in 0..n_drone {
-        let id = drone_id(k);
-        let p = node.publisher(&topic(&id)?, qos::event())?;
-        drone_reward.push((id, p));
-    }
-    let events = node.subscription::<WorldEvent>(WORLD_EVENT_TOPIC, qos::map())?;
-    let estimates = node.subscription::<Image>(IMPORTANCE_ESTIMATE_IMAGE_TOPIC, qos::map())?;
-    let truths = node.subscription::<Float32MultiArray>(GROUND_TRUTH_TOPIC, qos::map())?;
-    let streams: Vec<LocalBoxStream<'_, Input>> = vec![
-        events.async_stream().map(Input::Event).boxed_local(),
-        estimates.async_stream().map(Input::Estimate).boxed_local(),
-        truths.async_stream().map(Input::Truth).boxed_local(),
-        smol::Timer::interval(Duration::from_millis(50))
-            .map(|_| Input::Tick)
-            .boxed_local(),
-    ];
-    let mut inputs = select_all(streams);
-    let mut states: BTreeMap<Time, WorldEvent> = BTreeMap::new();
-    let mut images: BTreeMap<Time, Vec<f32>> = BTreeMap::new();
-    let mut truth: Option<Vec<f32>> = None;
-    let mut last: Option<Time> = None;
-    let result: Result<(), Error> = smol::block_on(async {
-        while let Some(input) = inputs.next().await {
-            match input {
-                Input::Tick => {
-                    if setup.shutdown.requested() {
-                        return Ok(());
-                    }
-                }
-                Input::Event(Ok((ev, _))) => {
-                    if last.is_none_or(|l| ev.header.stamp > l) {
-                        states.insert(ev.header.stamp, ev);
-                    }
-                }
-                Input::Estimate(Ok((img, _))) => match convert::field_from_image(&map, &img) {
-                    Ok(f) => {
-                        if last.is_none_or(|l| img.header.stamp > l) {
-                            images.insert(img.header.stamp, f);
-                        }
-                    }
-                    Err(r) => rejects.reject(&name, IMPORTANCE_ESTIMATE_IMAGE_TOPIC, r.kind(), &r),
-                },
-                Input::Truth(Ok((t, _))) => match convert::field_from_array(&map, &t) {
-                    Ok(f) => truth = Some(f),
-                    Err(r) => rejects.reject(&name, GROUND_TRUTH_TOPIC, r.kind(), &r),
-                },
-                Input::Event(Err(e)) | Input::Estimate(Err(e)) | Input::Truth(Err(e)) => {
-                    rejects.reject(&name, "(input)", "undecodable", &e);
-                }
+    let rejects = node.rejects().clone();
+    let asv_array = node.publisher(&topics::ASV_IDLENESS, None)?;
+    let total_array = node.publisher(&topics::TOTAL_IDLENESS, None)?;
+    let asv_image = node.publisher(&topics::ASV_IDLENESS_IMAGE, None)?;
+    let total_image = node.publisher(&topics::TOTAL_IDLENESS_IMAGE, None)?;
+    let metrics = node.publisher(&topics::FLEET_METRICS, None)?;
+    let mut rewards: BTreeMap<AgentId, Out<AgentReward>> = BTreeMap::new();
+    let mut samples = Vec::new();
+    let mut snapshots = Vec::new();
+    for a in roster.agents() {
+        let id = a.to_string();
+        rewards.insert(a, node.publisher(&topics::REWARD, Some(&id))?);
+        match a.kind {
+            AgentKind::Asv => {
+                samples.push((a, node.subscription(&topics::WATER_SAMPLE, Some(&id))?))
             }
-            // Apply every state whose estimate is in, oldest first.
-            while let Some((&stamp, _)) = states.iter().next() {
-                let Some(estimate) = images.get(&stamp) else {
-                    break;
-                };
-                let ev = states.remove(&stamp).unwrap_or_default();
-                let m = match coord.apply(&ev, estimate, truth.as_deref()) {
-                    Ok(m) => m,
-                    Err(r) => {
-                        rejects.reject(&name, WORLD_EVENT_TOPIC, r.kind(), &r);
-                        continue;
-                    }
-                };
-                last = Some(stamp);
-                images = images.split_off(&stamp);
-                images.remove(&stamp);
-                publish(
-                    &asv_idle_pub,
-                    ASV_IDLENESS_TOPIC,
-                    convert::grid_array(&map, coord.idleness().asv())?,
-                )?;
-                publish(
-                    &total_idle_pub,
-                    TOTAL_IDLENESS_TOPIC,
-                    convert::grid_array(&map, coord.idleness().total())?,
-                )?;
-                let reward = |id: &str, r: f64| AgentReward {
-                    header: Header::map(stamp),
-                    agent_id: id.to_owned(),
-                    reward: r,
-                    event_index: m.event_index,
-                };
-                for (k, (id, p)) in asv_reward.iter().enumerate() {
-                    if let Some(Some(r)) = coord.rewards().asv.get(k) {
-                        publish(p, REWARD_TOPIC, reward(id, *r))?;
-                    }
-                }
-                for (k, (id, p)) in drone_reward.iter().enumerate() {
-                    if let Some(Some(r)) = coord.rewards().drone.get(k) {
-                        publish(p, REWARD_TOPIC, reward(id, *r))?;
-                    }
-                }
-                publish(&metrics_pub, FLEET_METRICS_TOPIC, m)?;
-                if ev.done {
-                    smol::Timer::after(Duration::from_millis(300)).await;
-                    return Ok(());
-                }
+            AgentKind::Drone => {
+                snapshots.push((a, node.subscription(&topics::SNAPSHOT, Some(&id))?))
             }
         }
-        Ok(())
-    });
-    drop(inputs);
-    result?;
-    Ok(coord)
-}
-
-#[cfg(test)]
-#[allow(clippy::unwrap_used)]
-mod tests {
-    use super::*;
-    use std::sync::Arc;
-
-    #[test]
-    fn applies_events_like_the_headless_bus() {
-        let map = Arc::new(GridMap::from_text(&"1 1 1 1 1 1\n".repeat(6)).unwrap());
-        let params = CoordinatorParams {
-            influence_side: 3,
-            influence_radius: 1.0,
-            ..CoordinatorParams::default()
-        };
-        let mut c = Coordinator::new(map.clone(), &params, None).unwrap();
-        let mut reference = params.idleness(&map).unwrap();
-        let mut rewards = Rewards::default();
-        let estimate = vec![0.5f32; 36];
-        let init = WorldEvent {
-            asv_rows: vec![1],
-            asv_cols: vec![1],
-            asv_samples: vec![0],
-            drone_rows: vec![4],
-            drone_cols: vec![4],
-            drone_captured: vec![false],
-            drone_waiting: vec![true],
-            ..WorldEvent::default()
-        };
-        let m0 = c.apply(&init, &estimate, None).unwrap();
-        assert_eq!(m0.coverage, 0.0);
-        assert!(m0.estimate_mse.is_nan());
-        let ev = WorldEvent {
-            header: Header::map(Time { sec: 2, nanosec: 0 }),
-            event_count: 1,
-            asv_moved: true,
-            asv_rows: vec![3],
-            asv_cols: vec![1],
-            asv_samples: vec![2],
-            sample_rows: vec![2, 3],
-            sample_cols: vec![1, 1],
-            ..init.clone()
-        };
-        let truth = vec![0.5f32; 36];
-        let m1 = c.apply(&ev, &estimate, Some(&truth)).unwrap();
-        reference.update(
-            &map,
-            Acted {
-                asv_moved: true,
-                asvs: &[Cell::new(3, 1)],
-                drones: &[Cell::new(4, 4)],
-                drone_acted: &[false],
-            },
-            &estimate,
-            1.0,
-            &mut rewards,
-        );
-        assert_eq!(c.idleness().asv(), reference.asv());
-        assert_eq!(c.idleness().total(), reference.total());
-        assert_eq!(c.rewards(), &rewards);
-        assert_eq!(m1.estimate_mse, 0.0);
-        assert!((m1.coverage - 2.0 / 36.0).abs() < 1e-6);
-        let off = WorldEvent {
-            asv_rows: vec![30],
-            ..ev
-        };
-        assert_eq!(
-            c.apply(&off, &estimate, None).unwrap_err().kind(),
-            "off_map"
-        );
-        assert_eq!(
-            c.apply(&init, &[0.0; 3], None).unwrap_err().kind(),
-            "wrong_size"
-        );
     }
+    let tf = node.subscription(&topics::TF, None)?;
+    let estimates = node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?;
+    let truths = node.subscription(&topics::GROUND_TRUTH, None)?;
+    let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
+    let tick = lockstep
+        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
+        .transpose()?;
+    let clock_sub = (sim_time && !lockstep)
+        .then(|| node.subscription(&topics::CLOCK, None))
+        .transpose()?;
+    let mut inputs = Inputs::new();
+    inputs.add(&tf, In::Tf);
+    for (a, s) in &samples {
+        let a = *a;
+        inputs.add(s, move |m| In::Sample(a, m));
+    }
+    for (a, s) in &snapshots {
+        let a = *a;
+        inputs.add(s, move |m| In::Snapshot(a, m));
+    }
+    inputs.add(&estimates, In::Estimate);
+    inputs.add(&truths, In::Truth);
+    inputs.add(&claims, In::Claim);
+    if let Some(t) = &tick {
+        inputs.add(t, In::Tick);
+    }
+    if let Some(c) = &clock_sub {
+        inputs.add(c, In::Clock);
+    }
+    let topic_of: BTreeMap<AgentId, String> = samples
+        .iter()
+        .map(|(a, s)| (*a, s.topic().to_owned()))
+        .chain(snapshots.iter().map(|(a, s)| (*a, s.topic().to_owned())))
+        .collect();
+    let topic = |a: &AgentId| topic_of.get(a).map_or("(vehicle)", String::as_str);
+    let wall = WallClock::new();
+    let mut sim_now: Option<Stamp> = None;
+    let mut poses: BTreeMap<AgentId, VehiclePose> = BTreeMap::new();
+    let mut out = Vec::new();
+    tracing::info!(node = %name, lockstep, asvs = roster.asvs, drones = roster.drones, "coordinator ready");
+    inputs.run(&setup.shutdown, |item| {
+        // Which topic a refusal by the core is about.
+        let from = match &item {
+            Incoming::Msg(In::Tf(_)) => topics::TF.name,
+            Incoming::Msg(In::Sample(a, _) | In::Snapshot(a, _)) => topic(a),
+            Incoming::Msg(In::Tick(_)) => topics::LOCKSTEP_TICK.name,
+            Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
+            Incoming::Msg(In::Truth(_)) => topics::GROUND_TRUTH.name,
+            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Clock(_)) | Incoming::Undecodable { .. } | Incoming::Tick => {
+                "(clock)"
+            }
+        };
+        match item {
+            Incoming::Msg(In::Tf(m)) => {
+                let (ps, bad) = cv::poses_from_tf(&georef, &m);
+                for r in bad {
+                    rejects.refuse(&name, topics::TF.name, &r);
+                }
+                for p in &ps {
+                    poses.insert(p.agent, *p);
+                }
+                if !ps.is_empty() {
+                    core.handle(CoordinatorInput::Poses(&ps), &mut out);
+                }
+            }
+            Incoming::Msg(In::Sample(a, m)) => {
+                match cv::sample_from_msg(&georef, &m, a, |v| poses.get(&v).copied()) {
+                    Ok(s) => core.handle(CoordinatorInput::Sample(&s), &mut out),
+                    Err(r) => rejects.refuse(&name, from, &r),
+                }
+            }
+            Incoming::Msg(In::Snapshot(a, m)) => match cv::snapshot_from_msg(&map, &m, a) {
+                Ok(s) => core.handle(CoordinatorInput::Snapshot(&s), &mut out),
+                Err(r) => rejects.refuse(&name, from, &r),
+            },
+            Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
+                Ok(w) => core.handle(CoordinatorInput::Tick(&w), &mut out),
+                Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
+            },
+            Incoming::Msg(In::Estimate(img)) => match cv::field_from_image(&map, &img) {
+                Ok((stamp, mean)) => {
+                    core.handle(CoordinatorInput::Estimate { stamp, mean: &mean }, &mut out)
+                }
+                Err(r) => rejects.refuse(&name, topics::IMPORTANCE_ESTIMATE_IMAGE.name, &r),
+            },
+            Incoming::Msg(In::Truth(m)) => match cv::field_from_array(&map, &m) {
+                Ok(t) => core.handle(CoordinatorInput::Truth(&t), &mut out),
+                Err(r) => rejects.refuse(&name, topics::GROUND_TRUTH.name, &r),
+            },
+            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
+                Ok(c) => core.handle(CoordinatorInput::Claim(&c), &mut out),
+                Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
+            },
+            Incoming::Msg(In::Clock(c)) => sim_now = Some(cv::stamp_of(c.clock)),
+            Incoming::Undecodable { topic, error } => {
+                rejects.reject(&name, &topic, "undecodable", &error)
+            }
+            Incoming::Tick => {}
+        }
+        core.handle(CoordinatorInput::Wall(wall.secs()), &mut out);
+        if !lockstep {
+            let now = if sim_time { sim_now } else { Some(wall.now()) };
+            if let Some(now) = now {
+                core.handle(CoordinatorInput::Time(now), &mut out);
+            }
+        }
+        for o in out.drain(..) {
+            match o {
+                CoordinatorOutput::Idleness(stamp) => {
+                    let idl = core.idleness();
+                    asv_array.publish(cv::grid_array(&map, idl.asv()));
+                    total_array.publish(cv::grid_array(&map, idl.total()));
+                    asv_image.publish(cv::field_image(&map, idl.asv(), stamp));
+                    total_image.publish(cv::field_image(&map, idl.total(), stamp));
+                    metrics.publish(metrics_msg(&core.metrics()));
+                }
+                CoordinatorOutput::Reward {
+                    agent,
+                    stamp,
+                    reward,
+                    event_index,
+                } => {
+                    if let Some(p) = rewards.get(&agent) {
+                        p.publish(AgentReward {
+                            header: Header {
+                                stamp: cv::time_of(stamp),
+                                frame_id: FRAME_MAP.to_owned(),
+                            },
+                            agent_id: agent.to_string(),
+                            reward,
+                            event_index,
+                        });
+                    }
+                }
+                CoordinatorOutput::Lost(a) => {
+                    tracing::warn!(node = %name, "{a} is silent: no longer counted")
+                }
+                CoordinatorOutput::Rejoined(a) => tracing::info!(node = %name, "{a} is back"),
+                CoordinatorOutput::Rejected(r) => rejects.refuse(&name, from, &r),
+            }
+        }
+        ControlFlow::Continue(Duration::from_millis(50))
+    });
+    Ok(core)
 }

@@ -3,18 +3,12 @@
 //!
 //! # Brief overview
 //!
-//! * [`NoiseFilter`] — NoNoise, MeanNoise (fog), FishEyeNoise, for any odd square.
-//! * [`DroneCamera`] — turns the world's raw capture into the [`Patch`] snapshot the
-//!   estimator receives.
+//! * [`DroneCamera`] — turns a raw capture into the snapshot the estimator receives, through
+//!   the camera's [`NoiseFilter`] (NoNoise, MeanNoise/fog, FishEyeNoise, for any odd square).
 //! * [`RandomDronePlanner`] — the dataset planner: a uniformly random water cell other than
 //!   the current one.
-//!
-//! | direction | topic | what |
-//! |---|---|---|
-//! | in | `/map` | the navigation grid |
-//! | in | `capture` | raw square from the world (or a real camera) |
-//! | out | `snapshot` | the filtered square |
-//! | out | `command` | the next photo position |
+//! * [`DroneNode`] — the `drone_camera` node's handler: filters each capture, decides when
+//!   the drone is due and where it flies next.
 //!
 //! ```
 //! use hetpatrol_drone::{DroneCamera, NoiseFilter};
@@ -27,7 +21,7 @@
 //! ```
 #![warn(missing_docs)]
 
-mod noise;
+mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
 
@@ -37,41 +31,61 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-pub use noise::{NoiseFilter, UnknownFilter};
+pub use hetpatrol_grid::{NoiseFilter, NoiseKind, UnknownFilter};
+pub use hetpatrol_protocol::Bridge;
+pub use node::{DroneConfig, DroneInput, DroneNode, DroneOutput};
+
+/// The drone planners.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DronePlanner {
+    /// A uniformly random water cell other than the current one (the thesis datasets).
+    #[default]
+    Random,
+}
 
 /// `drone_camera` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DroneParams {
-    /// `nonoise`, `mean` or `fisheye`.
-    pub noise: String,
+    /// The camera's noise filter: `nonoise`, `mean` or `fisheye` (the thesis's names
+    /// `NoNoise`, `MeanNoise`, `FishEyeNoise` are accepted; the canonical name goes out).
+    pub noise: NoiseKind,
     /// Side of the sharp centre of the fisheye filter.
     pub fisheye_side: usize,
     /// Planner: `random`.
-    pub planner: String,
+    pub planner: DronePlanner,
+    /// How the drone is reached: `sim`, `ros` or `mavros`.
+    pub bridge: Bridge,
+    /// The claim goes out again every this many seconds: the planner's heartbeat.
+    pub heartbeat_s: f64,
+    /// Without lockstep: a drone that has not reached its goal after this many times the
+    /// flight's expected duration gets a new one.
+    pub goal_timeout_factor: f64,
 }
 
 impl Default for DroneParams {
     fn default() -> Self {
         DroneParams {
-            noise: "nonoise".to_owned(),
+            noise: NoiseKind::NoNoise,
             fisheye_side: 5,
-            planner: "random".to_owned(),
+            planner: DronePlanner::Random,
+            bridge: Bridge::Sim,
+            heartbeat_s: 1.0,
+            goal_timeout_factor: 3.0,
         }
     }
 }
 
 impl DroneParams {
     /// The configured filter.
-    pub fn filter(&self) -> Result<NoiseFilter, Invalid> {
-        NoiseFilter::from_name(&self.noise, self.fisheye_side)
-            .map_err(|e| Invalid::new("noise", &self.noise, &e.to_string()))
+    pub fn filter(&self) -> NoiseFilter {
+        self.noise.filter(self.fisheye_side)
     }
 }
 
 impl Validate for DroneParams {
     fn validate(&self) -> Result<(), Invalid> {
-        self.filter()?;
         if !(1..=129).contains(&self.fisheye_side) {
             return Err(Invalid::new(
                 "fisheye_side",
@@ -79,8 +93,19 @@ impl Validate for DroneParams {
                 "must be in [1, 129]",
             ));
         }
-        if self.planner != "random" {
-            return Err(Invalid::new("planner", &self.planner, "must be `random`"));
+        if !self.heartbeat_s.is_finite() || self.heartbeat_s <= 0.0 {
+            return Err(Invalid::new(
+                "heartbeat_s",
+                self.heartbeat_s,
+                "must be a positive number of seconds",
+            ));
+        }
+        if !self.goal_timeout_factor.is_finite() || self.goal_timeout_factor < 1.0 {
+            return Err(Invalid::new(
+                "goal_timeout_factor",
+                self.goal_timeout_factor,
+                "must be at least 1",
+            ));
         }
         Ok(())
     }
@@ -166,15 +191,6 @@ mod tests {
 
     #[test]
     fn bad_params_name_the_parameter() {
-        let p = DroneParams {
-            noise: "fog".into(),
-            ..DroneParams::default()
-        };
-        assert!(p
-            .validate()
-            .expect_err("unknown")
-            .to_string()
-            .contains("noise"));
         let p = DroneParams {
             fisheye_side: 0,
             ..DroneParams::default()

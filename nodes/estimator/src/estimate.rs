@@ -23,9 +23,6 @@ pub enum EstimateError {
     /// The model failed (its message says why).
     #[error("model: {0}")]
     Model(String),
-    /// An estimator name that is not known.
-    #[error("unknown estimator `{0}`: use miopic, knn, gp or a path to a .safetensors model")]
-    Unknown(String),
     /// A model was asked for but this build has no `vae` feature.
     #[error("estimator `{0}` needs the VAE-UNet, but this build has no `vae` feature; rebuild with `--features vae` (after scripts/setup-libtorch) or use `--estimator knn`")]
     NoVae(String),
@@ -37,6 +34,18 @@ pub trait Estimator: Send {
     fn name(&self) -> &str;
     /// Estimates the importance map from the observations so far.
     fn estimate(&mut self, obs: &Observations, map: &GridMap) -> Result<Estimate, EstimateError>;
+
+    /// [`Estimator::estimate`] into `out`, reusing its buffers where the estimator can (the
+    /// node estimates once per event, so the headless bus should not allocate each time).
+    fn estimate_into(
+        &mut self,
+        obs: &Observations,
+        map: &GridMap,
+        out: &mut Estimate,
+    ) -> Result<(), EstimateError> {
+        *out = self.estimate(obs, map)?;
+        Ok(())
+    }
 }
 
 /// The miopic map itself (the last measured value per cell), land zeroed.
@@ -46,6 +55,23 @@ pub struct Miopic;
 impl Estimator for Miopic {
     fn name(&self) -> &str {
         "miopic"
+    }
+
+    fn estimate_into(
+        &mut self,
+        obs: &Observations,
+        map: &GridMap,
+        out: &mut Estimate,
+    ) -> Result<(), EstimateError> {
+        out.mean.clear();
+        out.mean.extend(
+            obs.miopic()
+                .iter()
+                .zip(map.water_mask())
+                .map(|(&v, &w)| if w { v } else { 0.0 }),
+        );
+        out.std = None;
+        Ok(())
     }
 
     fn estimate(&mut self, obs: &Observations, map: &GridMap) -> Result<Estimate, EstimateError> {
@@ -113,6 +139,15 @@ impl Estimator for Box<dyn Estimator> {
     fn estimate(&mut self, obs: &Observations, map: &GridMap) -> Result<Estimate, EstimateError> {
         self.as_mut().estimate(obs, map)
     }
+
+    fn estimate_into(
+        &mut self,
+        obs: &Observations,
+        map: &GridMap,
+        out: &mut Estimate,
+    ) -> Result<(), EstimateError> {
+        self.as_mut().estimate_into(obs, map, out)
+    }
 }
 
 /// The symmetries of the grid an estimate is averaged over (test-time ensembling).
@@ -135,7 +170,7 @@ pub enum Symmetries {
     Dihedral,
 }
 
-/// Which estimator to run, as named on the command line or in the node's parameters.
+/// Which estimator to build (after [`crate::select`] resolved `auto` and `vae`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorKind {
     /// [`Miopic`].
@@ -149,31 +184,21 @@ pub enum EstimatorKind {
 }
 
 impl EstimatorKind {
-    /// Parses `miopic`, `knn`, `gp`, or a path ending in `.safetensors`.
-    pub fn parse(s: &str) -> Result<EstimatorKind, EstimateError> {
-        match s {
-            "miopic" => Ok(EstimatorKind::Miopic),
-            "knn" => Ok(EstimatorKind::Knn),
-            "gp" => Ok(EstimatorKind::Gp),
-            p if p.ends_with(".safetensors") => Ok(EstimatorKind::Vae(PathBuf::from(p))),
-            other => Err(EstimateError::Unknown(other.to_owned())),
-        }
-    }
-
     /// Builds the estimator, wrapped in [`KeepMeasured`] when `keep_measured`; a VAE-UNet
-    /// averages over `symmetries`. A VAE file that is missing or corrupt is an error naming
-    /// it.
+    /// averages over `symmetries` with `samples` prior samples. A VAE file that is missing
+    /// or corrupt is an error naming it.
     pub fn build(
         &self,
         keep_measured: bool,
         symmetries: Symmetries,
+        samples: i64,
     ) -> Result<Box<dyn Estimator>, EstimateError> {
         let est: Box<dyn Estimator> = match self {
             // The miopic map is the measurements: nothing to keep.
             EstimatorKind::Miopic => return Ok(Box::new(Miopic)),
             EstimatorKind::Knn => Box::new(crate::Knn::default()),
             EstimatorKind::Gp => Box::new(crate::GaussianProcess::default()),
-            EstimatorKind::Vae(path) => build_vae(path, symmetries)?,
+            EstimatorKind::Vae(path) => build_vae(path, symmetries, samples)?,
         };
         Ok(if keep_measured {
             Box::new(KeepMeasured::new(est))
@@ -184,46 +209,31 @@ impl EstimatorKind {
 }
 
 #[cfg(feature = "vae")]
-fn build_vae(path: &Path, symmetries: Symmetries) -> Result<Box<dyn Estimator>, EstimateError> {
+fn build_vae(
+    path: &Path,
+    symmetries: Symmetries,
+    samples: i64,
+) -> Result<Box<dyn Estimator>, EstimateError> {
     crate::vae::VaeEstimator::load(path)
         .map(|mut e| {
             e.symmetries = symmetries;
+            e.samples = samples;
             Box::new(e) as Box<dyn Estimator>
         })
         .map_err(|e| EstimateError::Model(e.to_string()))
 }
 
 #[cfg(not(feature = "vae"))]
-fn build_vae(path: &Path, _: Symmetries) -> Result<Box<dyn Estimator>, EstimateError> {
+fn build_vae(path: &Path, _: Symmetries, _: i64) -> Result<Box<dyn Estimator>, EstimateError> {
     Err(EstimateError::NoVae(path.display().to_string()))
-}
-
-/// The shipped model's file name (under `models/`) for a fleet: `nodrone` without drones,
-/// else by drone noise filter (`nonoise`, `fisheye`, `mean`). The shipped FishEyeNoise model
-/// was trained with drone-visited squares (`influence_drone_visited_map: true`), the others
-/// without, as in the thesis.
-pub fn shipped_model(has_drones: bool, noise: &str) -> Option<&'static str> {
-    if !has_drones {
-        return Some("nodrone.safetensors");
-    }
-    match noise {
-        "nonoise" => Some("nonoise.safetensors"),
-        "fisheye" => Some("fisheye.safetensors"),
-        "mean" => Some("mean.safetensors"),
-        _ => None,
-    }
-}
-
-/// `models/<shipped_model>` under `models_dir`.
-pub fn shipped_model_path(models_dir: &Path, has_drones: bool, noise: &str) -> Option<PathBuf> {
-    shipped_model(has_drones, noise).map(|f| models_dir.join(f))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::{Measurement, MiopicMode};
-    use hetpatrol_grid::{Cell, Disk, Patch, Sample, Square};
+    use hetpatrol_grid::{Cell, Disk, NoiseKind, Patch, Sample, Square};
+    use hetpatrol_protocol::{AgentId, SampleReport, SnapshotReport, Stamp};
 
     /// An estimator that says 0.5 everywhere, with standard deviation 0.25.
     struct Flat;
@@ -252,21 +262,36 @@ mod tests {
             Square::new(3).expect("s"),
             false,
         );
-        obs.ingest_samples(
+        obs.ingest_sample(
             &map,
-            &[Sample {
-                cell: Cell::new(0, 0),
-                value: 0.9,
-            }],
+            &SampleReport {
+                agent: AgentId::asv(0),
+                stamp: Stamp::from_nanos(1),
+                sequence: 0,
+                sample: Sample {
+                    cell: Cell::new(0, 0),
+                    value: 0.9,
+                },
+            },
         );
-        let square = |centre, value| Patch {
-            centre,
-            side: 3,
-            values: vec![value; 9],
-            valid: vec![true; 9],
+        let square = |t: i64, centre, value| SnapshotReport {
+            agent: AgentId::drone(0),
+            stamp: Stamp::from_nanos(t),
+            sequence: t as u32,
+            filter: NoiseKind::NoNoise,
+            patch: Patch {
+                centre,
+                side: 3,
+                values: vec![value; 9],
+                valid: vec![true; 9],
+            },
         };
-        obs.ingest_snapshot(&map, &square(Cell::new(1, 3), 0.8), Measurement::Exact);
-        obs.ingest_snapshot(&map, &square(Cell::new(1, 1), 0.1), Measurement::Filtered);
+        obs.ingest_snapshot(&map, &square(2, Cell::new(1, 3), 0.8), Measurement::Exact);
+        obs.ingest_snapshot(
+            &map,
+            &square(3, Cell::new(1, 1), 0.1),
+            Measurement::Filtered,
+        );
         let mut est = KeepMeasured::new(Flat);
         assert_eq!(est.name(), "flat+measured");
         let e = est.estimate(&obs, &map).expect("estimate");

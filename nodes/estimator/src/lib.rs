@@ -9,20 +9,18 @@
 //! * [`Estimator`] / [`EstimatorKind`] — one interface for [`Miopic`], the baselines [`Knn`]
 //!   and [`GaussianProcess`], and (feature `vae`) the VAE-UNet in `vae`; [`select`] picks
 //!   one from the `estimator` parameter and the fleet.
-//!
-//! | direction | topic | what |
-//! |---|---|---|
-//! | in | `/asv_k/water_sample` | ASV samples |
-//! | in | `/drone_k/snapshot` | filtered drone squares |
-//! | out | `/importance_estimate` (+ `/grid`, `/image`) | the estimate's mean |
-//! | out | `/importance_estimate/stddev` | its standard deviation (estimators that give one) |
+//! * [`EstimatorNode`] — the `estimator` node's handler: folds samples and snapshots in as
+//!   they arrive and publishes the estimate (per lockstep state, or at most every
+//!   `estimate_period_s`), driven alike by the headless bus and the DDS shell.
 //!
 //! ```
 //! use hetpatrol_estimator::{EstimatorParams, score};
 //! use hetpatrol_grid::{Cell, GridMap, Sample};
+//! use hetpatrol_protocol::{AgentId, SampleReport, Stamp};
 //! let map = GridMap::from_text("1 1\n1 1\n")?;
 //! let mut obs = EstimatorParams::default().observations(&map)?;
-//! obs.ingest_samples(&map, &[Sample { cell: Cell::new(0, 0), value: 1.0 }]);
+//! let sample = Sample { cell: Cell::new(0, 0), value: 1.0 };
+//! obs.ingest_sample(&map, &SampleReport { agent: AgentId::asv(0), stamp: Stamp::ZERO, sequence: 0, sample });
 //! let s = score(obs.miopic(), &[1.0, 0.0, 0.0, 0.0], map.water_mask());
 //! assert_eq!(s.mse, 0.0);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
@@ -31,8 +29,8 @@
 
 mod baselines;
 mod estimate;
-mod metrics;
 mod miopic;
+mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
 pub mod select;
@@ -45,11 +43,12 @@ use serde::{Deserialize, Serialize};
 
 pub use baselines::{sampled_cells, GaussianProcess, Knn};
 pub use estimate::{
-    shipped_model, shipped_model_path, Estimate, EstimateError, Estimator, EstimatorKind,
-    KeepMeasured, Miopic, Symmetries,
+    Estimate, EstimateError, Estimator, EstimatorKind, KeepMeasured, Miopic, Symmetries,
 };
-pub use metrics::{score, Scores};
+pub use hetpatrol_grid::{score, Scores};
 pub use miopic::{Measurement, MiopicMode, Observations};
+pub use node::{EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorOutput};
+pub use select::{shipped_model, shipped_model_path, EstimatorChoice};
 
 /// `estimator` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -68,7 +67,7 @@ pub struct EstimatorParams {
     /// under `models_dir`, else `miopic` with a warning), `miopic`, `knn` (the fallback
     /// without libtorch), `gp`, `vae` (the shipped model, an error if missing) or a path to
     /// a `.safetensors` model.
-    pub estimator: String,
+    pub estimator: EstimatorChoice,
     /// Where the shipped models are, relative to the current directory unless absolute.
     pub models_dir: String,
     /// Cells whose last value is an exact measurement keep it in the published estimate
@@ -78,6 +77,12 @@ pub struct EstimatorParams {
     /// Grid symmetries the VAE-UNet's estimate is averaged over ([`Symmetries`]): `none`,
     /// `flips` (4 passes) or `dihedral` (8). Other estimators ignore it.
     pub symmetries: Symmetries,
+    /// Without lockstep: the shortest time between two estimates, seconds. An estimate goes
+    /// out as soon as new data came in and this long has passed since the last.
+    pub estimate_period_s: f64,
+    /// VAE-UNet: prior samples per estimate, whose mean is the estimate and whose spread its
+    /// standard deviation (`imagine(N)`; the thesis uses 10).
+    pub prior_samples: i64,
 }
 
 impl Default for EstimatorParams {
@@ -87,10 +92,12 @@ impl Default for EstimatorParams {
             influence_radius: 2.0,
             influence_side: 9,
             influence_drone_visited_map: false,
-            estimator: "auto".to_owned(),
+            estimator: EstimatorChoice::Auto,
             models_dir: "models".to_owned(),
             keep_measured: true,
             symmetries: Symmetries::default(),
+            estimate_period_s: 0.02,
+            prior_samples: 10,
         }
     }
 }
@@ -111,11 +118,18 @@ impl Validate for EstimatorParams {
                 "must be odd and in [1, 129]",
             )
         })?;
-        if !select::is_valid_name(&self.estimator) {
+        if !(1..=1000).contains(&self.prior_samples) {
             return Err(Invalid::new(
-                "estimator",
-                &self.estimator,
-                "must be auto, miopic, knn, gp, vae or a path to a .safetensors model",
+                "prior_samples",
+                self.prior_samples,
+                "must be in [1, 1000]",
+            ));
+        }
+        if !self.estimate_period_s.is_finite() || self.estimate_period_s < 0.0 {
+            return Err(Invalid::new(
+                "estimate_period_s",
+                self.estimate_period_s,
+                "must be a non-negative number of seconds",
             ));
         }
         Ok(())

@@ -1,6 +1,8 @@
 //! The miopic map and visited mask: what the fleet has measured, the estimator's two inputs,
 //! and which cells hold an exact measurement (what a model's estimate must keep).
-use hetpatrol_grid::{fisheye_sharp_centre, Disk, GridMap, Patch, Sample, Square, VisitedMask};
+use hetpatrol_grid::NoiseFilter;
+use hetpatrol_grid::{fisheye_sharp_centre, Disk, GridMap, Square, VisitedMask};
+use hetpatrol_protocol::{SampleReport, SnapshotReport};
 use serde::{Deserialize, Serialize};
 
 /// How an ASV sample is written into the miopic map.
@@ -30,14 +32,12 @@ pub enum Measurement {
 }
 
 impl Measurement {
-    /// The measurement kind of a drone camera's `noise_filter` and `fisheye_side`.
-    pub fn of_filter(noise_filter: &str, fisheye_side: usize) -> Measurement {
-        match noise_filter {
-            "nonoise" => Measurement::Exact,
-            "fisheye" => Measurement::SharpCentre {
-                inner: fisheye_side,
-            },
-            _ => Measurement::Filtered,
+    /// The measurement kind of a camera filter.
+    pub fn of_filter(filter: NoiseFilter) -> Measurement {
+        match filter {
+            NoiseFilter::NoNoise => Measurement::Exact,
+            NoiseFilter::FishEye { inner } => Measurement::SharpCentre { inner },
+            NoiseFilter::Mean => Measurement::Filtered,
         }
     }
 
@@ -52,6 +52,21 @@ impl Measurement {
     }
 }
 
+/// The order of writes into one cell: a later key wins, whatever order messages arrive in.
+///
+/// `(stamp, rank, agent index, sequence)`: newer measurements win; within one stamp, an ASV's
+/// disk paint (rank 0) loses to exact sample cells (rank 1), which lose to drone snapshots
+/// (rank 2); ties go to the higher agent index, then the later sample. Ingesting one event's
+/// messages in the headless order (ASVs by id, each in sampling order, then drones by id)
+/// writes in increasing key order, so the last-writer-wins map equals in-order ingestion, and
+/// any other delivery order gives the same map.
+type WriteKey = (i64, u8, u32, u32);
+
+const NEVER: WriteKey = (i64::MIN, 0, 0, 0);
+const RANK_DISK: u8 = 0;
+const RANK_SAMPLE: u8 = 1;
+const RANK_SNAPSHOT: u8 = 2;
+
 /// Last measured value per cell, which water cells were ever measured, and whether each
 /// cell's last value is exact.
 #[derive(Clone, Debug)]
@@ -62,6 +77,8 @@ pub struct Observations {
     /// cell, an unfiltered snapshot cell or a fish-eye's sharp centre. Disk paint and
     /// filtered values are not.
     exact: Vec<bool>,
+    /// The key of the write each cell holds.
+    keys: Vec<WriteKey>,
     visited: VisitedMask,
     mode: MiopicMode,
     disk: Disk,
@@ -78,10 +95,12 @@ impl Observations {
         square: Square,
         drone_visited_square: bool,
     ) -> Observations {
+        let n = map.rows() * map.cols();
         Observations {
             map_shape: map.shape(),
-            miopic: vec![0.0; map.rows() * map.cols()],
-            exact: vec![false; map.rows() * map.cols()],
+            miopic: vec![0.0; n],
+            exact: vec![false; n],
+            keys: vec![NEVER; n],
             visited: VisitedMask::new(map, drone_visited_square.then_some(square)),
             mode,
             disk,
@@ -93,37 +112,60 @@ impl Observations {
     pub fn reset(&mut self) {
         self.miopic.fill(0.0);
         self.exact.fill(false);
+        self.keys.fill(NEVER);
         self.visited.clear();
     }
 
-    /// Writes one event's ASV samples, in order: newer overwrites older.
-    pub fn ingest_samples(&mut self, map: &GridMap, samples: &[Sample]) {
+    fn write(&mut self, i: usize, key: WriteKey, value: f32, exact: bool) {
+        if key >= self.keys[i] {
+            self.keys[i] = key;
+            self.miopic[i] = value;
+            self.exact[i] = exact;
+        }
+    }
+
+    /// Writes one ASV sample: its cell (and, in mode `miopic`, the disk around it).
+    pub fn ingest_sample(&mut self, map: &GridMap, report: &SampleReport) {
+        let SampleReport {
+            agent,
+            stamp,
+            sequence,
+            sample,
+        } = *report;
+        let (t, a) = (stamp.nanos(), agent.index);
         if self.mode == MiopicMode::Miopic {
-            for s in samples {
-                for i in self.disk.water_indices(map, s.cell) {
-                    self.miopic[i] = s.value;
+            let key = (t, RANK_DISK, a, sequence);
+            for i in self.disk.water_indices(map, sample.cell) {
+                if key >= self.keys[i] {
+                    self.keys[i] = key;
+                    self.miopic[i] = sample.value;
                     self.exact[i] = false;
                 }
             }
         }
-        for s in samples {
-            if let Some(i) = map.index(s.cell) {
-                self.miopic[i] = s.value;
-                self.exact[i] = true;
-            }
-            self.visited.mark_sample(map, s.cell);
+        if let Some(i) = map.index(sample.cell) {
+            self.write(i, (t, RANK_SAMPLE, a, sequence), sample.value, true);
         }
+        self.visited.mark_sample(map, sample.cell);
     }
 
     /// Writes a drone snapshot: every in-grid cell of its square, whoever measured it before.
-    pub fn ingest_snapshot(&mut self, map: &GridMap, snapshot: &Patch, kind: Measurement) {
-        for k in 0..snapshot.values.len() {
-            if let Some(i) = map.index(snapshot.cell(k)) {
-                self.miopic[i] = snapshot.values[k];
-                self.exact[i] = kind.is_exact(snapshot.side, k);
+    /// `kind` says which of its values are exact: the fleet's camera decides it, never the
+    /// sender.
+    pub fn ingest_snapshot(&mut self, map: &GridMap, report: &SnapshotReport, kind: Measurement) {
+        let p = &report.patch;
+        let key = (
+            report.stamp.nanos(),
+            RANK_SNAPSHOT,
+            report.agent.index,
+            report.sequence,
+        );
+        for k in 0..p.values.len() {
+            if let Some(i) = map.index(p.cell(k)) {
+                self.write(i, key, p.values[k], kind.is_exact(p.side, k));
             }
         }
-        self.visited.mark_snapshot(map, snapshot.centre);
+        self.visited.mark_snapshot(map, p.centre);
     }
 
     /// The miopic map, row-major.
@@ -155,7 +197,8 @@ impl Observations {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hetpatrol_grid::Cell;
+    use hetpatrol_grid::{Cell, NoiseKind, Patch, Sample};
+    use hetpatrol_protocol::{AgentId, Stamp};
 
     fn obs(mode: MiopicMode, square_visited: bool) -> (GridMap, Observations) {
         let map =
@@ -170,29 +213,53 @@ mod tests {
         (map, o)
     }
 
+    fn sample(asv: u32, seq: u32, t: i64, cell: Cell, value: f32) -> SampleReport {
+        SampleReport {
+            agent: AgentId::asv(asv),
+            stamp: Stamp::from_nanos(t),
+            sequence: seq,
+            sample: Sample { cell, value },
+        }
+    }
+
+    fn snapshot(drone: u32, t: i64, centre: Cell, value: f32) -> SnapshotReport {
+        SnapshotReport {
+            agent: AgentId::drone(drone),
+            stamp: Stamp::from_nanos(t),
+            sequence: 0,
+            filter: NoiseKind::NoNoise,
+            patch: Patch {
+                centre,
+                side: 3,
+                values: vec![value; 9],
+                valid: vec![true; 9],
+            },
+        }
+    }
+
     #[test]
     fn exact_cells_follow_the_filter() {
-        assert_eq!(Measurement::of_filter("nonoise", 5), Measurement::Exact);
-        assert_eq!(Measurement::of_filter("mean", 5), Measurement::Filtered);
-        let fisheye = Measurement::of_filter("fisheye", 3);
+        assert_eq!(
+            Measurement::of_filter(NoiseFilter::NoNoise),
+            Measurement::Exact
+        );
+        assert_eq!(
+            Measurement::of_filter(NoiseFilter::Mean),
+            Measurement::Filtered
+        );
+        let fisheye = Measurement::of_filter(NoiseFilter::FishEye { inner: 3 });
         assert_eq!(fisheye, Measurement::SharpCentre { inner: 3 });
         // A 9-wide snapshot, sharp centre 3×3: rows and columns 3..6.
         let exact: Vec<usize> = (0..81).filter(|&k| fisheye.is_exact(9, k)).collect();
         assert_eq!(exact, [30, 31, 32, 39, 40, 41, 48, 49, 50]);
-        let all_blurred = Measurement::of_filter("fisheye", 8);
+        let all_blurred = Measurement::SharpCentre { inner: 8 };
         assert!((0..81).all(|k| !all_blurred.is_exact(9, k)));
     }
 
     #[test]
     fn mode_none_writes_only_sample_cells() {
         let (map, mut o) = obs(MiopicMode::None, false);
-        o.ingest_samples(
-            &map,
-            &[Sample {
-                cell: Cell::new(1, 1),
-                value: 0.5,
-            }],
-        );
+        o.ingest_sample(&map, &sample(0, 0, 1, Cell::new(1, 1), 0.5));
         assert_eq!(o.miopic().iter().filter(|&&v| v > 0.0).count(), 1);
         assert_eq!(o.visited().count(), 1);
     }
@@ -200,17 +267,8 @@ mod tests {
     #[test]
     fn mode_miopic_paints_disks_then_exact_cells() {
         let (map, mut o) = obs(MiopicMode::Miopic, false);
-        let samples = [
-            Sample {
-                cell: Cell::new(1, 1),
-                value: 0.2,
-            },
-            Sample {
-                cell: Cell::new(1, 2),
-                value: 0.8,
-            },
-        ];
-        o.ingest_samples(&map, &samples);
+        o.ingest_sample(&map, &sample(0, 0, 1, Cell::new(1, 1), 0.2));
+        o.ingest_sample(&map, &sample(0, 1, 1, Cell::new(1, 2), 0.8));
         let m = o.miopic();
         // (1,1) is inside the second disk, but its own sample wins.
         assert_eq!(m[5 + 1], 0.2);
@@ -228,22 +286,79 @@ mod tests {
     }
 
     #[test]
+    fn any_arrival_order_gives_the_in_order_map() {
+        // One event (stamp 5): two ASVs' samples in disk mode, then two overlapping
+        // snapshots; then a later event (stamp 9) touching the same cells.
+        let msgs_t5 = [
+            Either::S(sample(0, 0, 5, Cell::new(1, 1), 0.1)),
+            Either::S(sample(0, 1, 5, Cell::new(1, 2), 0.2)),
+            Either::S(sample(1, 0, 5, Cell::new(0, 2), 0.3)),
+            Either::P(snapshot(0, 5, Cell::new(3, 3), 0.4)),
+            Either::P(snapshot(1, 5, Cell::new(2, 3), 0.5)),
+        ];
+        let msgs_t9 = [
+            Either::S(sample(1, 1, 9, Cell::new(2, 3), 0.6)),
+            Either::P(snapshot(0, 9, Cell::new(0, 0), 0.7)),
+        ];
+        let all: Vec<&Either> = msgs_t5.iter().chain(&msgs_t9).collect();
+        let (map, mut in_order) = obs(MiopicMode::Miopic, true);
+        for m in &all {
+            m.ingest(&map, &mut in_order);
+        }
+        // Every permutation of 7 messages is 5040; take them all.
+        let mut idx: Vec<usize> = (0..all.len()).collect();
+        let mut count = 0;
+        permute(&mut idx, 0, &mut |order| {
+            let (map, mut o) = obs(MiopicMode::Miopic, true);
+            for &k in order {
+                all[k].ingest(&map, &mut o);
+            }
+            assert_eq!(o.miopic(), in_order.miopic(), "order {order:?}");
+            assert_eq!(o.exact(), in_order.exact(), "order {order:?}");
+            assert_eq!(o.visited(), in_order.visited());
+            count += 1;
+        });
+        assert_eq!(count, 5040);
+        // And the in-order map is what the rules say: the later snapshot of drone 1 at (2,3)
+        // covers (1,2): 0.5, then the stamp-9 sample at (2,3) overwrites its own cell.
+        assert_eq!(in_order.miopic()[5 + 2], 0.5);
+        assert_eq!(in_order.miopic()[2 * 5 + 3], 0.6);
+        assert!(in_order.exact()[2 * 5 + 3]);
+        assert_eq!(in_order.miopic()[0], 0.7, "the stamp-9 snapshot");
+    }
+
+    enum Either {
+        S(SampleReport),
+        P(SnapshotReport),
+    }
+
+    impl Either {
+        fn ingest(&self, map: &GridMap, o: &mut Observations) {
+            match self {
+                Either::S(s) => o.ingest_sample(map, s),
+                Either::P(p) => o.ingest_snapshot(map, p, Measurement::Exact),
+            }
+        }
+    }
+
+    fn permute(v: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
+        if k == v.len() {
+            f(v);
+            return;
+        }
+        for i in k..v.len() {
+            v.swap(k, i);
+            permute(v, k + 1, f);
+            v.swap(k, i);
+        }
+    }
+
+    #[test]
     fn snapshots_overwrite_and_mark_visited() {
         let (map, mut o) = obs(MiopicMode::None, true);
-        o.ingest_samples(
-            &map,
-            &[Sample {
-                cell: Cell::new(1, 1),
-                value: 0.5,
-            }],
-        );
-        let p = Patch {
-            centre: Cell::new(1, 1),
-            side: 3,
-            values: vec![0.25; 9],
-            valid: vec![true; 9],
-        };
+        o.ingest_sample(&map, &sample(0, 0, 1, Cell::new(1, 1), 0.5));
         assert!(o.exact()[5 + 1], "an ASV sample is exact");
+        let mut p = snapshot(0, 1, Cell::new(1, 1), 0.25);
         o.ingest_snapshot(&map, &p, Measurement::Filtered);
         assert_eq!(
             o.miopic()[5 + 1],
@@ -260,12 +375,7 @@ mod tests {
             "the square's water cells: land (2,2) is not marked"
         );
         // At the grid corner only in-grid cells are written.
-        let p = Patch {
-            centre: Cell::new(3, 4),
-            side: 3,
-            values: vec![0.75; 9],
-            valid: vec![true; 9],
-        };
+        p = snapshot(0, 2, Cell::new(3, 4), 0.75);
         o.ingest_snapshot(&map, &p, Measurement::Exact);
         assert_eq!(o.miopic()[3 * 5 + 4], 0.75);
         let exact: Vec<usize> = (0..20).filter(|&i| o.exact()[i]).collect();
@@ -274,6 +384,9 @@ mod tests {
             [13, 14, 18, 19],
             "the in-grid cells of the corner square"
         );
+        // An older message arriving late does not overwrite a newer one.
+        o.ingest_sample(&map, &sample(0, 1, 0, Cell::new(3, 4), 0.9));
+        assert_eq!(o.miopic()[3 * 5 + 4], 0.75);
         let (map, mut o) = obs(MiopicMode::None, false);
         o.ingest_snapshot(&map, &p, Measurement::Exact);
         assert_eq!(o.visited().count(), 1, "centre only");

@@ -9,22 +9,99 @@
 //! | `vae` | the shipped VAE-UNet for this fleet; an error if it is missing |
 //! | `path/to/model.safetensors` | that VAE-UNet weights file |
 //!
-//! The fleet is described by whether it has drones and by the drones' noise filter
-//! ([`shipped_model`] picks the file from them).
+//! The fleet is described by its drones' camera: `None` for an ASV-only fleet, else the
+//! noise filter ([`shipped_model`] picks the file from it).
+use std::fmt;
 use std::path::{Path, PathBuf};
 
-use crate::{shipped_model, shipped_model_path, Estimator, EstimatorKind, EstimatorParams};
+use hetpatrol_grid::NoiseKind;
+use serde::{Deserialize, Serialize};
+
+use crate::{Estimator, EstimatorKind, EstimatorParams};
+
+/// The `estimator` parameter, parsed once.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub enum EstimatorChoice {
+    /// The shipped model for the fleet if there is one, else the miopic map.
+    #[default]
+    Auto,
+    /// The miopic map.
+    Miopic,
+    /// The KNN baseline.
+    Knn,
+    /// The Gaussian-process baseline.
+    Gp,
+    /// The shipped model for the fleet, or an error.
+    Vae,
+    /// A VAE-UNet weights file.
+    File(PathBuf),
+}
 
 /// The names `estimator` takes besides a `.safetensors` path.
 pub const ESTIMATOR_NAMES: [&str; 5] = ["auto", "miopic", "knn", "gp", "vae"];
 
-/// What the fleet looks like, for `auto` and `vae`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct FleetInfo {
-    /// Whether the fleet has at least one drone.
-    pub has_drones: bool,
-    /// The drones' noise filter (`nonoise`, `mean`, `fisheye`).
-    pub noise: String,
+impl EstimatorChoice {
+    /// Parses `auto`, `miopic`, `knn`, `gp`, `vae` or a path ending in `.safetensors`.
+    ///
+    /// # Errors
+    /// [`SelectError::Unknown`].
+    pub fn parse(s: &str) -> Result<EstimatorChoice, SelectError> {
+        Ok(match s {
+            "auto" => EstimatorChoice::Auto,
+            "miopic" => EstimatorChoice::Miopic,
+            "knn" => EstimatorChoice::Knn,
+            "gp" => EstimatorChoice::Gp,
+            "vae" => EstimatorChoice::Vae,
+            p if p.ends_with(".safetensors") && p.len() > ".safetensors".len() => {
+                EstimatorChoice::File(PathBuf::from(p))
+            }
+            other => return Err(SelectError::Unknown(other.to_owned())),
+        })
+    }
+}
+
+impl fmt::Display for EstimatorChoice {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EstimatorChoice::Auto => f.write_str("auto"),
+            EstimatorChoice::Miopic => f.write_str("miopic"),
+            EstimatorChoice::Knn => f.write_str("knn"),
+            EstimatorChoice::Gp => f.write_str("gp"),
+            EstimatorChoice::Vae => f.write_str("vae"),
+            EstimatorChoice::File(p) => write!(f, "{}", p.display()),
+        }
+    }
+}
+
+impl Serialize for EstimatorChoice {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.to_string())
+    }
+}
+
+impl<'de> Deserialize<'de> for EstimatorChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        EstimatorChoice::parse(&s).map_err(serde::de::Error::custom)
+    }
+}
+
+/// The shipped model's file name (under `models/`) for a fleet: `nodrone` without drones,
+/// else by the drones' noise filter. The shipped FishEyeNoise model was trained with
+/// drone-visited squares (`influence_drone_visited_map: true`), the others without, as in
+/// the thesis. The one table of shipped model names: training names its output after it.
+pub fn shipped_model(drones: Option<NoiseKind>) -> &'static str {
+    match drones {
+        None => "nodrone.safetensors",
+        Some(NoiseKind::NoNoise) => "nonoise.safetensors",
+        Some(NoiseKind::FishEye) => "fisheye.safetensors",
+        Some(NoiseKind::Mean) => "mean.safetensors",
+    }
+}
+
+/// [`shipped_model`] under `models_dir`.
+pub fn shipped_model_path(models_dir: &Path, drones: Option<NoiseKind>) -> PathBuf {
+    models_dir.join(shipped_model(drones))
 }
 
 /// The estimator picked, before it is built.
@@ -44,9 +121,6 @@ pub enum SelectError {
     /// An `estimator` value that is neither a known name nor a `.safetensors` path.
     #[error("parameter `estimator`: unknown estimator `{0}`: use auto, miopic, knn, gp, vae or a path to a .safetensors model")]
     Unknown(String),
-    /// `vae` for a drone noise filter that has no shipped model.
-    #[error("parameter `estimator`: no shipped VAE-UNet model for drone noise `{0}` (shipped: nonoise, mean, fisheye); set `estimator` to a .safetensors path, or use `estimator: knn`")]
-    NoShippedModel(String),
     /// A VAE was asked for but the build lacks the `vae` feature.
     #[error("parameter `estimator`: `{0}` needs the VAE-UNet, but this build lacks the `vae` feature; rebuild with `--features vae` (after scripts/setup-libtorch) or use `estimator: knn` (`--estimator knn`)")]
     NoVae(String),
@@ -63,18 +137,13 @@ pub enum SelectError {
     },
 }
 
-/// Whether `s` is a valid `estimator` value (a name of [`ESTIMATOR_NAMES`] or a
-/// `.safetensors` path).
-pub fn is_valid_name(s: &str) -> bool {
-    ESTIMATOR_NAMES.contains(&s) || EstimatorKind::parse(s).is_ok()
-}
-
-/// Picks the estimator for `params` and `fleet`, with the `vae` feature of this build.
+/// Picks the estimator for `params` and the fleet's drones, with the `vae` feature of this
+/// build.
 ///
 /// # Errors
 /// See [`SelectError`].
-pub fn choose(params: &EstimatorParams, fleet: &FleetInfo) -> Result<Choice, SelectError> {
-    choose_with(params, fleet, cfg!(feature = "vae"))
+pub fn choose(params: &EstimatorParams, drones: Option<NoiseKind>) -> Result<Choice, SelectError> {
+    choose_with(params, drones, cfg!(feature = "vae"))
 }
 
 /// [`choose`] as if the build had (`vae`) or lacked the `vae` feature.
@@ -83,14 +152,10 @@ pub fn choose(params: &EstimatorParams, fleet: &FleetInfo) -> Result<Choice, Sel
 /// See [`SelectError`].
 pub fn choose_with(
     params: &EstimatorParams,
-    fleet: &FleetInfo,
+    drones: Option<NoiseKind>,
     vae: bool,
 ) -> Result<Choice, SelectError> {
     let dir = Path::new(&params.models_dir);
-    let shipped = || {
-        shipped_model_path(dir, fleet.has_drones, &fleet.noise)
-            .ok_or_else(|| SelectError::NoShippedModel(fleet.noise.clone()))
-    };
     let model = |path: PathBuf, name: &str| -> Result<Choice, SelectError> {
         if !vae {
             return Err(SelectError::NoVae(name.to_owned()));
@@ -107,21 +172,15 @@ pub fn choose_with(
         kind,
         fallback: None,
     };
-    match params.estimator.as_str() {
-        "auto" => {
+    match &params.estimator {
+        EstimatorChoice::Auto => {
+            let path = shipped_model_path(dir, drones);
             let why = if !vae {
                 "this build lacks the `vae` feature".to_owned()
+            } else if path.is_file() {
+                return Ok(plain(EstimatorKind::Vae(path)));
             } else {
-                match shipped_model(fleet.has_drones, &fleet.noise) {
-                    None => format!("no shipped model for drone noise `{}`", fleet.noise),
-                    Some(f) => {
-                        let path = dir.join(f);
-                        if path.is_file() {
-                            return Ok(plain(EstimatorKind::Vae(path)));
-                        }
-                        format!("the shipped model `{}` is missing", path.display())
-                    }
-                }
+                format!("the shipped model `{}` is missing", path.display())
             };
             Ok(Choice {
                 kind: EstimatorKind::Miopic,
@@ -130,28 +189,32 @@ pub fn choose_with(
                 )),
             })
         }
-        "vae" => model(shipped()?, "vae"),
-        other => match EstimatorKind::parse(other) {
-            Ok(EstimatorKind::Vae(path)) => model(path, other),
-            Ok(kind) => Ok(plain(kind)),
-            Err(_) => Err(SelectError::Unknown(other.to_owned())),
-        },
+        EstimatorChoice::Vae => model(shipped_model_path(dir, drones), "vae"),
+        EstimatorChoice::File(path) => model(path.clone(), &path.display().to_string()),
+        EstimatorChoice::Miopic => Ok(plain(EstimatorKind::Miopic)),
+        EstimatorChoice::Knn => Ok(plain(EstimatorKind::Knn)),
+        EstimatorChoice::Gp => Ok(plain(EstimatorKind::Gp)),
     }
 }
 
 /// Picks and builds the estimator (see [`choose`]); returns it and the `auto` fallback
-/// warning, if any.
+/// warning, if any. The one place an estimator is made from parameters: the node and the
+/// evaluation both come here.
 ///
 /// # Errors
 /// See [`SelectError`]; a file that fails to load is [`SelectError::Corrupt`].
 pub fn build(
     params: &EstimatorParams,
-    fleet: &FleetInfo,
+    drones: Option<NoiseKind>,
 ) -> Result<(Box<dyn Estimator>, Option<String>), SelectError> {
-    let choice = choose(params, fleet)?;
+    let choice = choose(params, drones)?;
     let est = choice
         .kind
-        .build(params.keep_measured, params.symmetries)
+        .build(
+            params.keep_measured,
+            params.symmetries,
+            params.prior_samples,
+        )
         .map_err(|e| match &choice.kind {
             EstimatorKind::Vae(path) => SelectError::Corrupt {
                 path: path.clone(),
@@ -170,70 +233,69 @@ mod tests {
 
     fn params(estimator: &str, models_dir: &str) -> EstimatorParams {
         EstimatorParams {
-            estimator: estimator.to_owned(),
+            estimator: EstimatorChoice::parse(estimator).unwrap(),
             models_dir: models_dir.to_owned(),
             ..EstimatorParams::default()
         }
     }
 
-    fn fleet(has_drones: bool, noise: &str) -> FleetInfo {
-        FleetInfo {
-            has_drones,
-            noise: noise.to_owned(),
-        }
-    }
+    const NONOISE: Option<NoiseKind> = Some(NoiseKind::NoNoise);
 
     #[test]
     fn defaults_are_auto_and_models() {
         let p = EstimatorParams::default();
-        assert_eq!(p.estimator, "auto");
+        assert_eq!(p.estimator, EstimatorChoice::Auto);
         assert_eq!(p.models_dir, "models");
         assert!(p.validate().is_ok());
     }
 
     #[test]
-    fn validation_accepts_the_names_and_paths_and_rejects_the_rest() {
-        for ok in [
-            "auto",
-            "miopic",
-            "knn",
-            "gp",
-            "vae",
-            "/x/y.safetensors",
-            "m.safetensors",
-        ] {
-            assert!(params(ok, "models").validate().is_ok(), "{ok}");
+    fn parsing_accepts_the_names_and_paths_and_rejects_the_rest() {
+        for ok in ESTIMATOR_NAMES
+            .iter()
+            .copied()
+            .chain(["/x/y.safetensors", "m.safetensors"])
+        {
+            let c = EstimatorChoice::parse(ok).unwrap();
+            assert_eq!(c.to_string(), ok);
         }
-        for bad in ["", "KNN", "vae-unet", "/x/y.pt", "models/"] {
-            let e = params(bad, "models").validate().unwrap_err();
+        for bad in ["", "KNN", "vae-unet", "/x/y.pt", "models/", ".safetensors"] {
+            let e = EstimatorChoice::parse(bad).unwrap_err();
             assert!(e.to_string().contains("estimator"), "{bad}: {e}");
         }
     }
 
     #[test]
     fn plain_names_choose_their_estimator() {
-        let f = fleet(true, "nonoise");
         for (name, kind) in [
             ("miopic", EstimatorKind::Miopic),
             ("knn", EstimatorKind::Knn),
             ("gp", EstimatorKind::Gp),
         ] {
             for vae in [false, true] {
-                let c = choose_with(&params(name, "models"), &f, vae).unwrap();
+                let c = choose_with(&params(name, "models"), NONOISE, vae).unwrap();
                 assert_eq!(c.kind, kind);
                 assert_eq!(c.fallback, None);
             }
         }
-        let (e, warn) = build(&params("knn", "models"), &f).unwrap();
+        let (e, warn) = build(&params("knn", "models"), NONOISE).unwrap();
         assert_eq!(e.name(), "knn+measured");
         assert!(warn.is_none());
         let raw = EstimatorParams {
             keep_measured: false,
             ..params("knn", "models")
         };
-        assert_eq!(build(&raw, &f).unwrap().0.name(), "knn");
-        let (e, _) = build(&params("miopic", "models"), &f).unwrap();
+        assert_eq!(build(&raw, NONOISE).unwrap().0.name(), "knn");
+        let (e, _) = build(&params("miopic", "models"), NONOISE).unwrap();
         assert_eq!(e.name(), "miopic", "the miopic map is never wrapped");
+    }
+
+    #[test]
+    fn one_table_of_shipped_models() {
+        assert_eq!(shipped_model(None), "nodrone.safetensors");
+        for k in NoiseKind::ALL {
+            assert_eq!(shipped_model(Some(k)), format!("{}.safetensors", k.name()));
+        }
     }
 
     #[test]
@@ -241,39 +303,30 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("hetpatrol-select-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let d = dir.display().to_string();
-        let c = choose_with(&params("auto", &d), &fleet(true, "nonoise"), false).unwrap();
+        let c = choose_with(&params("auto", &d), NONOISE, false).unwrap();
         assert_eq!(c.kind, EstimatorKind::Miopic);
         assert!(c.fallback.unwrap().contains("`vae` feature"));
-        let c = choose_with(&params("auto", &d), &fleet(true, "nonoise"), true).unwrap();
+        let c = choose_with(&params("auto", &d), NONOISE, true).unwrap();
         assert_eq!(c.kind, EstimatorKind::Miopic);
         assert!(c.fallback.unwrap().contains("nonoise.safetensors"));
-        let c = choose_with(&params("auto", &d), &fleet(true, "weird"), true).unwrap();
-        assert!(c.fallback.unwrap().contains("weird"));
-        // With the file there (its contents are only read when built), auto picks it.
-        std::fs::write(dir.join("nodrone.safetensors"), b"not a model").unwrap();
-        let c = choose_with(&params("auto", &d), &fleet(false, "fisheye"), true).unwrap();
+        std::fs::write(dir.join("nodrone.safetensors"), b"x").unwrap();
+        let c = choose_with(&params("auto", &d), None, true).unwrap();
         assert_eq!(c.kind, EstimatorKind::Vae(dir.join("nodrone.safetensors")));
         assert_eq!(c.fallback, None);
-        let c = choose_with(&params("auto", &d), &fleet(false, "fisheye"), false).unwrap();
-        assert_eq!(c.kind, EstimatorKind::Miopic);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
     fn vae_and_paths_are_errors_naming_the_file_and_the_fix() {
-        let f = fleet(true, "mean");
-        let e = choose_with(
-            &params("/nonexistent/model.safetensors", "models"),
-            &f,
-            true,
-        )
-        .unwrap_err()
-        .to_string();
+        let f = Some(NoiseKind::Mean);
+        let e = choose_with(&params("/nonexistent/model.safetensors", "models"), f, true)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("/nonexistent/model.safetensors"), "{e}");
         assert!(e.contains("not found") && e.contains("knn"), "{e}");
         let e = choose_with(
             &params("/nonexistent/model.safetensors", "models"),
-            &f,
+            f,
             false,
         )
         .unwrap_err()
@@ -284,20 +337,16 @@ mod tests {
             "{e}"
         );
         assert!(e.contains("knn"), "{e}");
-        let e = choose_with(&params("vae", "/nonexistent"), &f, true)
+        let e = choose_with(&params("vae", "/nonexistent"), f, true)
             .unwrap_err()
             .to_string();
         assert!(e.contains("/nonexistent/mean.safetensors"), "{e}");
-        let e = choose_with(&params("vae", "/nonexistent"), &fleet(true, "odd"), true)
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("odd") && e.contains("knn"), "{e}");
-        let e = choose_with(&params("vae", "/nonexistent"), &f, false)
+        let e = choose_with(&params("vae", "/nonexistent"), f, false)
             .unwrap_err()
             .to_string();
         assert!(e.contains("`vae` feature"), "{e}");
         // And through `build`, whatever this build has.
-        let e = build(&params("/nonexistent/model.safetensors", "models"), &f)
+        let e = build(&params("/nonexistent/model.safetensors", "models"), f)
             .err()
             .unwrap()
             .to_string();
@@ -316,13 +365,10 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("bad.safetensors");
         std::fs::write(&path, b"not a model").unwrap();
-        let e = build(
-            &params(&path.display().to_string(), "models"),
-            &fleet(true, "nonoise"),
-        )
-        .err()
-        .unwrap()
-        .to_string();
+        let e = build(&params(&path.display().to_string(), "models"), NONOISE)
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains(&path.display().to_string()), "{e}");
         assert!(e.contains("knn"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();

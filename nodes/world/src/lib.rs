@@ -5,38 +5,40 @@
 //!
 //! * [`GroundTruth`] — the algae field (static, drifting, or gaining and losing peaks).
 //! * [`Timetable`] — thesis Algorithm 1: who finishes next, one event at a time.
-//! * [`World`] — takes [`AsvCommand`]s and drone targets, runs one [`Event`] per
-//!   [`World::advance`], and reports every move, water sample and raw drone capture.
-//! * [`move_asv`] — ASV kinematics: one-cell mini-moves, stopped by land or another ASV.
+//! * [`World`] — takes goal cells ([`AsvCommand`]s and drone targets), runs one [`Event`]
+//!   per [`World::advance`], and reports every move, water sample and raw drone capture.
+//! * [`move_towards`] — ASV kinematics: one-cell mini-moves towards a goal, stopped by land
+//!   or another vehicle.
+//! * [`WorldNode`] — the `world_sim` node's handler: the world in the live protocol (goals
+//!   and claims in; poses, samples, captures, the clock and, in lockstep, the watermarks
+//!   out), driven alike by the headless bus and the DDS shell.
 //!
 //! The core has no I/O, no clock and no global RNG; given a seed it is deterministic. The
 //! headless simulator and the `world_sim` node drive the same [`World`].
 //!
-//! | direction | topic | what |
-//! |---|---|---|
-//! | out | `/clock` | sim time, advanced per event |
-//! | out | `/map` | the navigation grid (latched) |
-//! | out | `/world/ground_truth` | the field, for evaluation only |
-//! | in | `/asv_k/command`, `/drone_k/command` | next moves |
-//! | out | `/asv_k/water_sample`, `/drone_k/capture` | what each vehicle sensed |
+//! The `world_sim` node's topics are in the table of [`WorldNode`]'s shell (`ros.rs`).
 //!
 //! ```
 //! use std::sync::Arc;
-//! use hetpatrol_grid::{default_lake, Heading};
-//! use hetpatrol_world::{AsvCommand, Event, World, WorldParams};
+//! use hetpatrol_grid::{default_lake, Cell};
+//! use hetpatrol_world::{AsvCommand, Event, Schedule, World, WorldParams};
 //! let params = WorldParams { drone_starts: vec![], ..WorldParams::default() };
-//! let (mut world, _notes) = World::new(Arc::new(default_lake().clone()), &params)?;
+//! let (mut world, _notes) = World::new(Arc::new(default_lake().clone()), &params, Schedule::Fleet)?;
 //! for id in 0..world.asvs().len() {
-//!     world.command_asv(id, AsvCommand { heading: Heading::from_action(2), promised_reward: 0.0 })?;
+//!     let here = world.asvs()[id];
+//!     world.command_asv(id, AsvCommand { target: here, promised_reward: 0.0 })?;
 //! }
 //! let mut event = Event::default();
 //! world.advance(&mut event)?;
-//! assert!(event.asv_moved);
+//! assert!(event.asv_moved, "holding ASVs still sample where they are");
+//! assert_eq!(event.asvs[0].samples.len(), 1);
+//! # let _ = Cell::default();
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![warn(missing_docs)]
 
 mod motion;
+mod node;
 mod params;
 #[cfg(feature = "ros")]
 pub mod ros;
@@ -45,8 +47,11 @@ mod timing;
 mod world;
 
 pub mod lakes; // random lake shapes for estimator training
-pub use motion::{flight_time, move_asv, AsvMove};
+pub use motion::{flight_time, move_towards, AsvMove};
+pub use node::{yaw_of, TimeBase, WorldConfig, WorldInput, WorldNode, WorldOutput};
 pub use params::WorldParams;
 pub use shekel::{GroundTruth, Peak, ShekelParams};
 pub use timing::{Agent, Due, Timetable, TIE_EPSILON};
-pub use world::{AsvCommand, AsvReport, DroneReport, Event, Reject, Waiting, World, WorldError};
+pub use world::{
+    AsvCommand, AsvReport, CommandError, DroneReport, Event, Schedule, Waiting, World, WorldError,
+};

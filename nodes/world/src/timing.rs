@@ -13,8 +13,10 @@ pub const TIE_EPSILON: f64 = 1e-9;
 /// Who is acting.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Agent {
-    /// The whole ASV fleet, which moves in lockstep.
+    /// The whole ASV fleet, which moves together (thesis Algorithm 1).
     AsvFleet,
+    /// ASV `k` on its own (per-vehicle schedule).
+    Asv(usize),
     /// Drone `k`.
     Drone(usize),
 }
@@ -31,7 +33,7 @@ pub struct Timetable {
 pub struct Due {
     /// Time since the previous event.
     pub elapsed: f64,
-    /// Agents whose action finished, the ASV fleet first, drones by id.
+    /// Agents whose action finished, the ASV fleet first, then ASVs, then drones, by id.
     pub agents: Vec<Agent>,
 }
 
@@ -57,6 +59,34 @@ impl Timetable {
     /// Time left for `agent`, if it has a pending action.
     pub fn remaining(&self, agent: Agent) -> Option<f64> {
         self.entries.iter().find(|(a, _)| *a == agent).map(|e| e.1)
+    }
+
+    /// Forgets `agent`'s pending action.
+    pub fn remove(&mut self, agent: Agent) {
+        self.entries.retain(|(a, _)| *a != agent);
+    }
+
+    /// When the next pending action finishes (absolute time), if any.
+    pub fn next_time(&self) -> Option<f64> {
+        self.entries
+            .iter()
+            .map(|e| e.1)
+            .reduce(f64::min)
+            .map(|m| self.now + m)
+    }
+
+    /// Lets time run to `time` without an event: every pending action gets that much closer
+    /// (never below zero). Earlier times are ignored.
+    pub fn advance_to(&mut self, time: f64) {
+        let dt = time - self.now;
+        // NaN or not later: nothing to run.
+        if dt.is_nan() || dt <= 0.0 {
+            return;
+        }
+        for e in &mut self.entries {
+            e.1 = (e.1 - dt).max(0.0);
+        }
+        self.now = time;
     }
 
     /// Whether `agent` has a pending action.

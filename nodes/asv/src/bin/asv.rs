@@ -1,9 +1,9 @@
 //! `asv`: the planner of one ASV as a ROS 2 node; run one per vehicle in its namespace:
 //!
 //! ```text
-//! asv --ros-args -r __ns:=/asv_0 [--params-file FILE] [-p lookahead:=4]
+//! asv --ros-args -r __ns:=/asv_0 [--params-file FILE] [-p bridge:=mavros]
 //! ```
-//! Exit codes: 0 at the end of the run or on Ctrl-C, 2 on an error.
+//! Exit codes: 0 on Ctrl-C, 2 on an error.
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

@@ -30,6 +30,8 @@ pub use model::{trainable_parameters, Gaussian, Imagined, ModelConfig, VaeOutput
 /// The tch version this module is built with, re-exported so dependents need no own dep.
 pub use tch;
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use tch::{nn, Device, Kind, Tensor};
 
 use crate::{Estimate, EstimateError, Estimator, Observations, Symmetries};
@@ -158,6 +160,8 @@ pub struct VaeEstimator {
     /// The last map's water mask and its tensor: rebuilt when the lake changes, not only
     /// its shape (two lakes of one size differ).
     mask: Option<(Vec<bool>, Tensor)>,
+    /// The prior noise ε of each input shape, drawn once (see [`VaeEstimator::noise`]).
+    noise: Vec<(Vec<i64>, Tensor)>,
 }
 
 impl VaeEstimator {
@@ -170,6 +174,7 @@ impl VaeEstimator {
             symmetries: Symmetries::default(),
             name: format!("vae:{}", path.display()),
             mask: None,
+            noise: Vec::new(),
         })
     }
 
@@ -181,7 +186,39 @@ impl VaeEstimator {
             symmetries: Symmetries::default(),
             name: name.to_owned(),
             mask: None,
+            noise: Vec::new(),
         }
+    }
+
+    /// The prior noise ε of shape `(n, B, latent, H, W)`: standard normal values drawn once
+    /// per shape from a fixed seed, then reused. Each estimate is still a Monte Carlo mean
+    /// over `n` prior samples, but a pure function of the observations: the same inputs give
+    /// the same estimate in every process and every run (the headless bus and the node agree
+    /// bit for bit, and a recorded mission replays exactly), and no draw touches libtorch's
+    /// global generator, which other threads share.
+    fn noise(&mut self, shape: [i64; 5]) -> Tensor {
+        if let Some((_, t)) = self.noise.iter().find(|(s, _)| s.as_slice() == shape) {
+            return t.shallow_clone();
+        }
+        let len: i64 = shape.iter().product();
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(hetpatrol_grid::stream_seed(0, "vae-prior-noise", 0));
+        let mut values = Vec::with_capacity(len as usize);
+        while (values.len() as i64) < len {
+            // Box–Muller: two uniforms in (0, 1] give two independent normals.
+            let u1 = 1.0 - rng.gen::<f64>();
+            let u2 = rng.gen::<f64>();
+            let r = (-2.0 * u1.ln()).sqrt();
+            let a = std::f64::consts::TAU * u2;
+            values.push((r * a.cos()) as f32);
+            values.push((r * a.sin()) as f32);
+        }
+        values.truncate(len as usize);
+        let t = Tensor::from_slice(&values)
+            .view(shape)
+            .to_device(self.network.vs.device());
+        self.noise.push((shape.to_vec(), t.shallow_clone()));
+        t
     }
 
     /// The network.
@@ -206,17 +243,24 @@ impl VaeEstimator {
         let device = self.network.vs.device();
         let x = input_tensor(obs).to_device(device);
         let mask = mask.to_device(device);
-        let net = &self.network.net;
+        let (n, c) = (self.samples, self.network.net.latent_channels());
+        let (h, w) = (h as i64, w as i64);
         Ok(match self.symmetries {
-            Symmetries::None => net.imagine(&x, &mask, self.samples),
+            Symmetries::None => {
+                let eps = self.noise([n, 1, c, h, w]);
+                self.network.net.imagine_with(&x, &mask, &eps)
+            }
             Symmetries::Flips => {
-                let (means, vars) = self.imagine_mirrors(&x, &mask);
+                let eps = self.noise([n, 4, c, h, w]);
+                let (means, vars) = self.imagine_mirrors(&x, &mask, &eps);
                 combine(&means, &vars)
             }
             Symmetries::Dihedral => {
-                let (means, vars) = self.imagine_mirrors(&x, &mask);
+                let eps = self.noise([n, 4, c, h, w]);
+                let (means, vars) = self.imagine_mirrors(&x, &mask, &eps);
+                let eps_t = self.noise([n, 4, c, w, h]);
                 let (t_means, t_vars) =
-                    self.imagine_mirrors(&x.transpose(2, 3), &mask.transpose(2, 3));
+                    self.imagine_mirrors(&x.transpose(2, 3), &mask.transpose(2, 3), &eps_t);
                 combine(
                     &Tensor::cat(&[means, t_means.transpose(2, 3)], 0),
                     &Tensor::cat(&[vars, t_vars.transpose(2, 3)], 0),
@@ -227,11 +271,11 @@ impl VaeEstimator {
 
     /// Means and variances `(4, 1, H, W)` of `x` and its three mirror images, mirrored
     /// back: one batch of four through the network.
-    fn imagine_mirrors(&self, x: &Tensor, mask: &Tensor) -> (Tensor, Tensor) {
-        let im = self.network.net.imagine(
+    fn imagine_mirrors(&self, x: &Tensor, mask: &Tensor, eps: &Tensor) -> (Tensor, Tensor) {
+        let im = self.network.net.imagine_with(
             &with_mirrors(x).contiguous(),
             &with_mirrors(mask).contiguous(),
-            self.samples,
+            eps,
         );
         (unmirror(&im.mean), unmirror(&im.std.square()))
     }

@@ -118,10 +118,23 @@ impl Gaussian {
     /// shaped `(n·B, latent, h, w)` (sample-major).
     pub fn sample(&self, n: i64, h: i64, w: i64) -> Tensor {
         let (b, c) = (self.mu.size()[0], self.mu.size()[1]);
+        let eps = Tensor::randn([n, b, c, h, w], (Kind::Float, self.mu.device()));
+        self.sample_with(&eps)
+    }
+
+    /// `z = μ + σ·ε` for a given `ε` of shape `(n, B, latent, h, w)`, shaped `(n·B, latent,
+    /// h, w)`.
+    pub fn sample_with(&self, eps: &Tensor) -> Tensor {
+        let s = eps.size();
+        let (n, b, c, h, w) = (s[0], s[1], s[2], s[3], s[4]);
         let mu = self.mu.view([1, b, c, 1, 1]);
         let sigma = (&self.logvar * 0.5).exp().view([1, b, c, 1, 1]);
-        let eps = Tensor::randn([n, b, c, h, w], (Kind::Float, self.mu.device()));
         (mu + sigma * eps).view([n * b, c, h, w])
+    }
+
+    /// Latent channels.
+    pub fn channels(&self) -> i64 {
+        self.mu.size()[1]
     }
 }
 
@@ -305,13 +318,30 @@ impl VaeUnet {
     }
 
     /// Inference (eval mode, no gradients): one backbone pass, `n` prior samples, their mean
-    /// and unbiased standard deviation. `n` ≥ 2 for a meaningful deviation.
+    /// and unbiased standard deviation. `n` ≥ 2 for a meaningful deviation. The prior noise
+    /// is drawn from libtorch's generator; [`VaeUnet::imagine_with`] takes it given.
     pub fn imagine(&self, obs: &Tensor, mask: &Tensor, n: i64) -> Imagined {
+        let (b, h, w) = (obs.size()[0], obs.size()[2], obs.size()[3]);
+        let c = self.latent_channels();
+        let eps = Tensor::randn([n, b, c, h, w], (Kind::Float, obs.device()));
+        self.imagine_with(obs, mask, &eps)
+    }
+
+    /// Latent channels of the prior (the `ε` of [`VaeUnet::imagine_with`] is `(n, B, this,
+    /// H, W)`).
+    pub fn latent_channels(&self) -> i64 {
+        self.prior.mu.ws.size()[0]
+    }
+
+    /// [`VaeUnet::imagine`] with the prior noise `eps`, `(n, B, latent, H, W)`: a pure
+    /// function of its inputs.
+    pub fn imagine_with(&self, obs: &Tensor, mask: &Tensor, eps: &Tensor) -> Imagined {
+        let n = eps.size()[0];
         tch::no_grad(|| {
             let (b, h, w) = (obs.size()[0], obs.size()[2], obs.size()[3]);
             let f = self.features(obs, false);
             let prior = self.prior.forward_t(obs, false);
-            let z = prior.sample(n, h, w);
+            let z = prior.sample_with(eps);
             let c = f.size()[1];
             let f = f
                 .unsqueeze(0)

@@ -327,7 +327,17 @@ fn the_symmetry_ensemble_commutes_with_mirroring_and_transposing() {
                 }
             })
             .collect();
-        obs.ingest_samples(&map, &samples);
+        for (k, &sample) in samples.iter().enumerate() {
+            obs.ingest_sample(
+                &map,
+                &hetpatrol_protocol::SampleReport {
+                    agent: hetpatrol_protocol::AgentId::asv(0),
+                    stamp: hetpatrol_protocol::Stamp::ZERO,
+                    sequence: k as u32,
+                    sample,
+                },
+            );
+        }
         let e = est.estimate(&obs, &map).expect("estimate");
         // Back on the original grid.
         let mut mean = vec![0.0f32; h * w];

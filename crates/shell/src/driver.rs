@@ -1,0 +1,149 @@
+/*!
+The loop every node shell runs: its subscriptions merged into one stream, a timer, and the
+shutdown flag.
+
+A shell lists its subscriptions with [`Inputs::add`], each mapped to the shell's own input
+enum, then calls [`Inputs::run`] with one closure that gets every [`Incoming`] item (a message,
+a message that did not decode, or a tick of the timer) and says when to wake it next. The
+closure converts, calls the core's handler and publishes; nothing else happens in a shell.
+*/
+use std::ops::ControlFlow;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use futures::stream::{select_all, LocalBoxStream, StreamExt};
+use hetpatrol_protocol::Stamp;
+use serde::de::DeserializeOwned;
+
+use crate::{In, Shutdown};
+
+/// One item of a node's input.
+#[derive(Debug)]
+pub enum Incoming<I> {
+    /// A message, mapped to the shell's input type.
+    Msg(I),
+    /// A message on `topic` that did not decode.
+    Undecodable {
+        /// The topic.
+        topic: String,
+        /// Why.
+        error: String,
+    },
+    /// The timer fired.
+    Tick,
+}
+
+/// A node's subscriptions, merged.
+pub struct Inputs<'a, I> {
+    streams: Vec<LocalBoxStream<'a, Incoming<I>>>,
+}
+
+impl<I> Default for Inputs<'_, I> {
+    fn default() -> Self {
+        Inputs {
+            streams: Vec::new(),
+        }
+    }
+}
+
+impl<'a, I: 'a> Inputs<'a, I> {
+    /// No inputs yet.
+    pub fn new() -> Self {
+        Inputs::default()
+    }
+
+    /// Adds a subscription, each message mapped by `f`.
+    pub fn add<T: DeserializeOwned + 'static>(&mut self, sub: &'a In<T>, f: impl Fn(T) -> I + 'a) {
+        let topic = sub.topic().to_owned();
+        self.streams.push(
+            sub.inner()
+                .async_stream()
+                .map(move |r| match r {
+                    Ok((m, _)) => Incoming::Msg(f(m)),
+                    Err(e) => Incoming::Undecodable {
+                        topic: topic.clone(),
+                        error: e.to_string(),
+                    },
+                })
+                .boxed_local(),
+        );
+    }
+
+    /// Runs until `on` breaks or `shutdown` is requested: every input goes to `on`, which
+    /// returns how long to sleep at most before the next [`Incoming::Tick`].
+    pub fn run(
+        self,
+        shutdown: &Shutdown,
+        mut on: impl FnMut(Incoming<I>) -> ControlFlow<(), Duration>,
+    ) {
+        let mut merged = select_all(self.streams);
+        let mut wait = Duration::from_millis(10);
+        smol::block_on(async {
+            loop {
+                if shutdown.requested() {
+                    return;
+                }
+                let tick = wait.min(Duration::from_millis(50));
+                let next = smol::future::or(async { merged.next().await }, async {
+                    smol::Timer::after(tick).await;
+                    Some(Incoming::Tick)
+                })
+                .await;
+                let item = next.unwrap_or(Incoming::Tick);
+                match on(item) {
+                    ControlFlow::Break(()) => return,
+                    ControlFlow::Continue(w) => wait = w,
+                }
+            }
+        });
+    }
+}
+
+/// Time since a node started, and the wall clock as stamps.
+#[derive(Clone, Copy, Debug)]
+pub struct WallClock {
+    start: Instant,
+    epoch: Stamp,
+}
+
+impl Default for WallClock {
+    fn default() -> Self {
+        WallClock::new()
+    }
+}
+
+impl WallClock {
+    /// Starts now.
+    pub fn new() -> WallClock {
+        WallClock {
+            start: Instant::now(),
+            epoch: wall_stamp(),
+        }
+    }
+
+    /// Seconds since the start.
+    pub fn secs(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// The wall-clock stamp of the start.
+    pub fn epoch(&self) -> Stamp {
+        self.epoch
+    }
+
+    /// The wall-clock stamp now.
+    pub fn now(&self) -> Stamp {
+        Stamp::from_nanos(
+            self.epoch
+                .nanos()
+                .saturating_add(self.start.elapsed().as_nanos() as i64),
+        )
+    }
+}
+
+/// The wall clock as a stamp (Unix epoch).
+pub fn wall_stamp() -> Stamp {
+    let d = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or_default();
+    Stamp::from_nanos(i64::try_from(d.as_nanos()).unwrap_or(i64::MAX))
+}

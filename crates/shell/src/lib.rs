@@ -1,0 +1,76 @@
+//! The node runtime every hetpatrol ROS 2 node shares; besides the node shells, the only crate
+//! that names ros2-client.
+//!
+//! # Brief overview
+//!
+//! * [`Discovery`] — domain id from `ROS_DOMAIN_ID` (or a test's own), discovery range
+//!   **loopback-only by default**, `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` to reach the LAN;
+//!   one [`ros2_client::Context`] (one DDS participant) per node.
+//! * [`RosArgs`] — `--ros-args` with `--params-file`, `-p name:=value`, `-r __ns:=`,
+//!   `-r __node:=`, topic remaps and `--log-level`; [`NodeSetup`] turns them (plus the shipped
+//!   params file) into what a node shell needs.
+//! * [`qos`] — the DDS profiles of the QoS classes of `hetpatrol_msgs::topics`.
+//! * [`RosNode`] — a node with name resolution and remaps, whose publishers ([`Out`]) and
+//!   subscriptions ([`In`]) are made from the typed topics of `hetpatrol_msgs::topics`, so a
+//!   topic's name, type and QoS cannot disagree between nodes.
+//! * [`Shutdown`] — Ctrl-C (SIGINT/SIGTERM) or a caller's request ends every node loop, so
+//!   participants leave cleanly.
+//! * [`Rejects`] — the per-topic counters of malformed messages a shell refused, each
+//!   logged once with its reason.
+//! * [`convert`] — pure translations between messages and the core types of
+//!   `hetpatrol_protocol`, with every check a message gets at the edge.
+//!
+//! Node shells follow ros2-client's examples: a [`NodeSetup`], a [`RosNode`] from it,
+//! endpoints from the topic table, then one loop over the subscription streams and a timer
+//! that converts each message, calls the core's handler and publishes its outputs.
+#![warn(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used))]
+
+mod args;
+mod context;
+pub mod convert;
+mod driver;
+mod node;
+pub mod qos;
+mod runtime;
+mod vehicle;
+
+pub use args::{expand, normalise_namespace, resolve, RosArgs};
+pub use context::{Discovery, Range, MAX_DOMAIN_ID};
+pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
+pub use node::{ros_name, In, NodeSetup, Out, RosNode};
+pub use runtime::{init_logging, node_main, quiet_dds_logs, Rejects, Shutdown};
+pub use vehicle::{VehicleIn, VehicleMsg, VehicleOut};
+
+pub use ros2_client;
+
+/// Why a node could not start or had to stop.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Bad `--ros-args` or node options.
+    #[error("bad arguments: {0}")]
+    Args(String),
+    /// A bad environment variable.
+    #[error("environment: {0}")]
+    Env(String),
+    /// DDS refused to create an entity or to send.
+    #[error("DDS: {0}")]
+    Dds(String),
+    /// The params file or an override.
+    #[error(transparent)]
+    Params(#[from] hetpatrol_params::Error),
+    /// A node could not set up its core (map, parameters out of range).
+    #[error("{0}")]
+    Setup(String),
+    /// Something the node waited for never came.
+    #[error("timed out: {0}")]
+    Timeout(String),
+}
+
+impl Error {
+    /// A DDS error with context.
+    pub fn dds(what: &str, e: impl std::fmt::Display) -> Error {
+        Error::Dds(format!("{what}: {e}"))
+    }
+}

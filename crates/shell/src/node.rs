@@ -1,0 +1,384 @@
+/*!
+A node: its setup from the command line, and the DDS entities it creates from the typed
+topics of `hetpatrol_msgs::topics`.
+*/
+use hetpatrol_msgs::topics::{Scope, Topic};
+use hetpatrol_msgs::RosType;
+use hetpatrol_params::ParamsFile;
+use ros2_client::{
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Subscription,
+};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::{normalise_namespace, qos, resolve, Discovery, Error, Rejects, RosArgs, Shutdown};
+
+/// Everything a node shell needs before it creates DDS entities.
+#[derive(Clone, Debug)]
+pub struct NodeSetup {
+    /// Domain and discovery range.
+    pub discovery: Discovery,
+    /// The fleet's params (file plus this node's `-p` overrides).
+    pub params: ParamsFile,
+    /// Absolute namespace, `/` for the root.
+    pub namespace: String,
+    /// Node name.
+    pub name: String,
+    /// Topic remaps.
+    pub remaps: Vec<(String, String)>,
+    /// Stop flag.
+    pub shutdown: Shutdown,
+    /// Shared reject counters.
+    pub rejects: Rejects,
+    /// Told once the node's participant exists (a launcher orders participant creation with
+    /// it; see [`NodeSetup::node`]).
+    pub ready: Option<std::sync::mpsc::Sender<()>>,
+}
+
+impl NodeSetup {
+    /// A setup for an in-process node: given params, no remaps.
+    pub fn new(
+        discovery: Discovery,
+        params: ParamsFile,
+        namespace: &str,
+        name: &str,
+        shutdown: Shutdown,
+    ) -> Result<NodeSetup, Error> {
+        Ok(NodeSetup {
+            discovery,
+            params,
+            namespace: normalise_namespace(namespace)?,
+            name: name.to_owned(),
+            remaps: Vec::new(),
+            shutdown,
+            rejects: Rejects::default(),
+            ready: None,
+        })
+    }
+
+    /// A setup from `--ros-args` (and the environment): the params file or the shipped
+    /// defaults, `-p` overrides for this node, name and namespace remaps, Ctrl-C handling.
+    ///
+    /// # Errors
+    /// Bad arguments, an unreadable params file, a bad environment.
+    pub fn from_ros_args(
+        ros: &RosArgs,
+        default_name: &str,
+        default_namespace: &str,
+    ) -> Result<NodeSetup, Error> {
+        let mut params = ParamsFile::load_or_shipped(ros.params_file.as_deref())?;
+        let name = ros
+            .node_name
+            .clone()
+            .unwrap_or_else(|| default_name.to_owned());
+        for p in &ros.params {
+            params.set_override(&name, p)?;
+        }
+        let namespace = match &ros.namespace {
+            Some(ns) => ns.clone(),
+            None => normalise_namespace(default_namespace)?,
+        };
+        Ok(NodeSetup {
+            discovery: Discovery::from_env()?,
+            params,
+            namespace,
+            name,
+            remaps: ros.remaps.clone(),
+            shutdown: Shutdown::on_ctrl_c(),
+            rejects: Rejects::default(),
+            ready: None,
+        })
+    }
+
+    /// The node's typed parameters from its own section(s).
+    ///
+    /// # Errors
+    /// Unknown names or values out of range, naming the parameter.
+    pub fn node_params<T>(&self, section: &str) -> Result<T, Error>
+    where
+        T: Serialize + DeserializeOwned + Default + hetpatrol_params::Validate,
+    {
+        Ok(self.params.node(section, &self.namespace)?)
+    }
+
+    /// Whether `use_sim_time` is set for this node.
+    pub fn use_sim_time(&self) -> bool {
+        self.params.use_sim_time(&self.name, &self.namespace)
+    }
+
+    /// Whether the deterministic mode (`lockstep`, with sim time) is on for this node.
+    pub fn lockstep(&self) -> bool {
+        self.params.lockstep(&self.name, &self.namespace)
+    }
+
+    /// The last namespace token (`asv_0` for `/asv_0`), empty at the root.
+    pub fn namespace_token(&self) -> &str {
+        self.namespace.rsplit('/').next().unwrap_or_default()
+    }
+
+    /// Creates the node: a participant of its own, then the ROS node in it; then tells
+    /// [`NodeSetup::ready`].
+    ///
+    /// RustDDS announces itself by unicast to the first 12 participant slots of the domain on
+    /// `127.0.0.1` only (when loopback has no multicast), so two participants that both got a
+    /// later slot never meet. A launcher therefore creates the hubs (world, estimator,
+    /// coordinator) first, waiting for `ready`, and the vehicles, which only talk to hubs,
+    /// after them.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn node(&self) -> Result<RosNode, Error> {
+        let context = self.discovery.context()?;
+        if let Some(r) = &self.ready {
+            let _ = r.send(());
+        }
+        let node = context
+            .new_node(
+                NodeName::new(&self.namespace, &self.name)
+                    .map_err(|e| Error::Args(format!("node name: {e:?}")))?,
+                NodeOptions::new().enable_rosout(false),
+            )
+            .map_err(|e| Error::dds("creating the node", e))?;
+        Ok(RosNode {
+            node,
+            context,
+            namespace: self.namespace.clone(),
+            name: self.name.clone(),
+            remaps: self.remaps.clone(),
+            rejects: self.rejects.clone(),
+            lockstep: self.lockstep(),
+        })
+    }
+}
+
+/// The ros2-client `Name` of an absolute topic name: `/a/b/c` is namespace `/a/b`, base `c`.
+///
+/// # Errors
+/// [`Error::Args`] for a name ros2-client refuses.
+pub fn ros_name(full: &str) -> Result<Name, Error> {
+    let (ns, base) = match full.rsplit_once('/') {
+        Some(("", base)) => ("/", base),
+        Some((ns, base)) => (ns, base),
+        None => ("/", full),
+    };
+    Name::new(ns, base).map_err(|e| Error::Args(format!("topic name {full:?}: {e:?}")))
+}
+
+/// A live node. Fields drop in order: the node before its context (participant).
+pub struct RosNode {
+    node: Node,
+    #[allow(dead_code)]
+    context: Context,
+    namespace: String,
+    name: String,
+    remaps: Vec<(String, String)>,
+    rejects: Rejects,
+    lockstep: bool,
+}
+
+impl RosNode {
+    /// The node name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The namespace.
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// The reject counters.
+    pub fn rejects(&self) -> &Rejects {
+        &self.rejects
+    }
+
+    /// The fully qualified name `topic` resolves to in this node (namespace, remaps).
+    pub fn resolve(&self, topic: &str) -> String {
+        resolve(topic, &self.namespace, &self.name, &self.remaps)
+    }
+
+    fn topic<T: RosType>(&mut self, full: &str, qos: &QosProfile) -> Result<rustdds::Topic, Error> {
+        self.node
+            .create_topic(
+                &ros_name(full)?,
+                MessageTypeName::new(T::PACKAGE, T::NAME),
+                qos,
+            )
+            .map_err(|e| Error::dds(&format!("creating topic {full}"), e))
+    }
+
+    /// The name `topic` has for this node: a global topic's own (remapped), a vehicle topic
+    /// in the namespace of `agent`, or in the node's own namespace when `agent` is `None`.
+    ///
+    /// # Errors
+    /// [`Error::Args`] for an agent id that cannot be a namespace.
+    pub fn topic_name<T>(&self, topic: &Topic<T>, agent: Option<&str>) -> Result<String, Error> {
+        let name = match (topic.scope, agent) {
+            (Scope::Global, _) | (_, None) => topic.name.to_owned(),
+            (_, Some(a)) => topic
+                .for_agent(a)
+                .map_err(|e| Error::Args(format!("topic {}: {e}", topic.name)))?,
+        };
+        Ok(self.resolve(&name))
+    }
+
+    /// A publisher on `topic` (for vehicle topics, in `agent`'s namespace, or the node's own
+    /// when `None`) with the topic's QoS.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn publisher<T: RosType + Serialize>(
+        &mut self,
+        topic: &Topic<T>,
+        agent: Option<&str>,
+    ) -> Result<Out<T>, Error> {
+        let full = self.topic_name(topic, agent)?;
+        let qos = qos::for_class(topic.qos);
+        let t = self.topic::<T>(&full, &qos)?;
+        let publisher = self
+            .node
+            .create_publisher(&t, Some(qos))
+            .map_err(|e| Error::dds(&format!("publisher on {full}"), e))?;
+        Ok(Out {
+            publisher,
+            topic: full,
+            node: self.name.clone(),
+            rejects: self.rejects.clone(),
+        })
+    }
+
+    /// A subscription to `topic` (see [`RosNode::publisher`] for `agent`), with the QoS a
+    /// subscriber of its class uses in this node's mode ([`qos::subscription`]).
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn subscription<T: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        topic: &Topic<T>,
+        agent: Option<&str>,
+    ) -> Result<In<T>, Error> {
+        let qos = qos::subscription(topic.qos, self.lockstep);
+        self.subscription_with(topic, agent, qos)
+    }
+
+    /// [`RosNode::subscription`] with an explicit QoS (to match a known publisher).
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn subscription_with<T: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        topic: &Topic<T>,
+        agent: Option<&str>,
+        qos: QosProfile,
+    ) -> Result<In<T>, Error> {
+        let full = self.topic_name(topic, agent)?;
+        let t = self.topic::<T>(&full, &qos)?;
+        let subscription = self
+            .node
+            .create_subscription(&t, Some(qos))
+            .map_err(|e| Error::dds(&format!("subscription to {full}"), e))?;
+        Ok(In {
+            subscription,
+            topic: full,
+        })
+    }
+
+    /// The underlying ros2-client node.
+    pub fn inner(&mut self) -> &mut Node {
+        &mut self.node
+    }
+}
+
+/// A publisher that knows its topic's name. A refused publish (a full send window for longer
+/// than [`qos::SEND_WAIT`], a participant going away) is logged and counted as
+/// `publish_failed` on the topic, never fatal: one slow subscriber must not stop a node.
+pub struct Out<T: Serialize> {
+    publisher: Publisher<T>,
+    topic: String,
+    node: String,
+    rejects: Rejects,
+}
+
+impl<T: Serialize + std::fmt::Debug> Out<T> {
+    /// Publishes `msg`; whether it went out.
+    pub fn publish(&self, msg: T) -> bool {
+        match self.publisher.publish(msg) {
+            Ok(()) => true,
+            Err(e) => {
+                self.rejects
+                    .reject(&self.node, &self.topic, "publish_failed", &e);
+                false
+            }
+        }
+    }
+
+    /// The resolved topic name.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+}
+
+/// A subscription that knows its topic's name.
+pub struct In<T> {
+    subscription: Subscription<T>,
+    topic: String,
+}
+
+impl<T: DeserializeOwned + 'static> In<T> {
+    /// The resolved topic name.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+
+    /// The ros2-client subscription.
+    pub fn inner(&self) -> &Subscription<T> {
+        &self.subscription
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splits_topic_names() {
+        assert!(ros_name("/importance_estimate/grid").is_ok());
+        assert!(ros_name("/clock").is_ok());
+        assert!(ros_name("/a b").is_err());
+    }
+
+    #[test]
+    fn setup_reads_node_params_and_overrides() {
+        let (_, ros) = RosArgs::parse([
+            "--ros-args",
+            "-p",
+            "lookahead:=6",
+            "-r",
+            "__ns:=/asv_2",
+            "-r",
+            "__node:=asv",
+        ])
+        .unwrap();
+        let s = NodeSetup::from_ros_args(&ros, "asv", "/").unwrap();
+        assert_eq!(s.namespace, "/asv_2");
+        assert_eq!(s.namespace_token(), "asv_2");
+        assert!(
+            s.use_sim_time(),
+            "the shipped /** section sets use_sim_time"
+        );
+        #[derive(serde::Serialize, serde::Deserialize, Default)]
+        #[serde(default)]
+        struct P {
+            lookahead: u32,
+        }
+        impl hetpatrol_params::Validate for P {
+            fn validate(&self) -> Result<(), hetpatrol_params::Invalid> {
+                Ok(())
+            }
+        }
+        let p: P = s.node_params("asv").unwrap();
+        assert_eq!(p.lookahead, 6);
+    }
+}

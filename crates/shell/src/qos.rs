@@ -1,0 +1,107 @@
+/*!
+DDS QoS profiles of the [`QosClass`]es in `hetpatrol_msgs::topics`, which owns the table of
+which topic uses which.
+
+A publisher always uses its topic's class. A subscription usually does too, with one
+exception: sensor data. In lockstep the world waits for every sample of a state, so a sample
+published in the instant before two endpoints match must not be lost: sensor subscriptions
+then ask for the publisher's history (reliable, transient local). Free running, a subscriber
+must also match a real vehicle's volatile publisher, which a transient-local subscription never
+does (a stricter subscriber than publisher never matches, REP-2003): sensor subscriptions are
+then reliable and volatile.
+*/
+use std::time::Duration;
+
+use hetpatrol_msgs::topics::{Durability, QosClass, Reliability};
+use ros2_client::qos::{Durability as DdsDurability, History, WhenFull};
+use ros2_client::QosProfile;
+
+/// How long a reliable `publish` waits for room in a full send window.
+pub const SEND_WAIT: Duration = Duration::from_secs(2);
+
+/// Reader history of [`QosClass::Command`] subscriptions.
+pub const COMMAND_READER_DEPTH: usize = 256;
+
+/// The profile of a class, as a publisher uses it.
+pub fn for_class(class: QosClass) -> QosProfile {
+    let base = match class.reliability() {
+        Reliability::Reliable => {
+            QosProfile::publisher_default().reliability_reliable(WhenFull::Wait(SEND_WAIT))
+        }
+        Reliability::BestEffort => QosProfile::subscription_default().reliability_best_effort(),
+    };
+    base.durability(match class.durability() {
+        Durability::Volatile => DdsDurability::Volatile,
+        Durability::TransientLocal => DdsDurability::TransientLocal,
+    })
+    .history(History::KeepLast {
+        depth: class.depth(),
+    })
+}
+
+/// The profile a subscription to a topic of `class` uses (see the module docs).
+pub fn subscription(class: QosClass, lockstep: bool) -> QosProfile {
+    match class {
+        QosClass::Sensor if !lockstep => for_class(class).durability(DdsDurability::Volatile),
+        // Reader history is not part of QoS matching; a deep one keeps one writer's claim
+        // from replacing another's before the node takes it.
+        QosClass::Command => for_class(class).history(History::KeepLast {
+            depth: COMMAND_READER_DEPTH,
+        }),
+        _ => for_class(class),
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use ros2_client::qos::Reliability as DdsReliability;
+
+    #[test]
+    fn profiles_follow_the_table() {
+        let clock = for_class(QosClass::Clock);
+        assert_eq!(clock.reliability, DdsReliability::BestEffort);
+        assert_eq!(clock.history, History::KeepLast { depth: 1 });
+        for c in [QosClass::Map, QosClass::Command, QosClass::Tf] {
+            let p = for_class(c);
+            assert!(matches!(p.reliability, DdsReliability::Reliable { .. }));
+            assert_eq!(p.durability, DdsDurability::TransientLocal);
+        }
+        assert_eq!(
+            for_class(QosClass::Map).history,
+            History::KeepLast { depth: 1 }
+        );
+        assert_eq!(
+            for_class(QosClass::Command).history,
+            History::KeepLast { depth: 1 }
+        );
+        assert_eq!(
+            for_class(QosClass::Tf).history,
+            History::KeepLast { depth: 100 }
+        );
+        assert_eq!(
+            subscription(QosClass::Command, true).history,
+            History::KeepLast {
+                depth: COMMAND_READER_DEPTH
+            }
+        );
+        let sensor = for_class(QosClass::Sensor);
+        assert_eq!(sensor.history, History::KeepLast { depth: 64 });
+        assert_eq!(sensor.durability, DdsDurability::TransientLocal);
+        assert_eq!(
+            for_class(QosClass::SensorBestEffort).reliability,
+            DdsReliability::BestEffort
+        );
+        assert_eq!(
+            for_class(QosClass::Event).durability,
+            DdsDurability::Volatile
+        );
+        assert_eq!(
+            subscription(QosClass::Sensor, false).durability,
+            DdsDurability::Volatile,
+            "free running, a real vehicle's volatile publisher must match"
+        );
+        assert_eq!(subscription(QosClass::Sensor, true), sensor);
+    }
+}

@@ -1,0 +1,172 @@
+/*!
+The endpoints a planner node has for its vehicle, whatever the vehicle is: its goal out (in
+`map` and in WGS-84, and as a MAVROS setpoint with a `mavros` bridge), its claim out to the
+fleet, and, for a bridged vehicle, its pose out on `/tf`, `<ns>/pose` and `<ns>/fix`.
+
+| bridge | the vehicle's pose comes from | the goal goes to |
+|---|---|---|
+| `sim` | `/tf` (the world publishes it) | `<ns>/goal` |
+| `ros` | `<ns>/pose` (map) or `<ns>/fix` (WGS-84), republished on `/tf` | `<ns>/goal`, `<ns>/goal/fix` |
+| `mavros` | `<ns>/mavros/global_position/global` (best effort), republished on `/tf`, `<ns>/pose`, `<ns>/fix` | `<ns>/mavros/setpoint_raw/global`, `<ns>/goal`, `<ns>/goal/fix` |
+*/
+use hetpatrol_grid::Georeference;
+use hetpatrol_msgs::geometry_msgs::PoseStamped;
+use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
+use hetpatrol_msgs::mavros_msgs::GlobalPositionTarget;
+use hetpatrol_msgs::sensor_msgs::NavSatFix;
+use hetpatrol_msgs::tf2_msgs::TFMessage;
+use hetpatrol_msgs::topics;
+use hetpatrol_protocol::{AgentId, Bridge, Claim, Goal, VehiclePose};
+
+use crate::{convert as cv, qos, Error, In, Inputs, Out, RosNode};
+
+/// A planner's outputs for its vehicle.
+pub struct VehicleOut {
+    georef: Georeference,
+    goal: Out<PoseStamped>,
+    goal_fix: Out<NavSatFix>,
+    claims: Out<GoalClaim>,
+    tf: Option<Out<TFMessage>>,
+    pose: Option<Out<PoseStamped>>,
+    fix: Option<Out<NavSatFix>>,
+    setpoint: Option<Out<GlobalPositionTarget>>,
+}
+
+impl VehicleOut {
+    /// The outputs of `agent` reached through `bridge`.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn new(
+        node: &mut RosNode,
+        agent: AgentId,
+        bridge: Bridge,
+        georef: Georeference,
+    ) -> Result<VehicleOut, Error> {
+        let id = agent.to_string();
+        let bridged = bridge != Bridge::Sim;
+        let mavros = bridge == Bridge::Mavros;
+        Ok(VehicleOut {
+            georef,
+            goal: node.publisher(&topics::GOAL, Some(&id))?,
+            goal_fix: node.publisher(&topics::GOAL_FIX, Some(&id))?,
+            claims: node.publisher(&topics::FLEET_CLAIMS, None)?,
+            tf: if bridged {
+                Some(node.publisher(&topics::TF, None)?)
+            } else {
+                None
+            },
+            pose: if mavros {
+                Some(node.publisher(&topics::POSE, Some(&id))?)
+            } else {
+                None
+            },
+            fix: if mavros {
+                Some(node.publisher(&topics::FIX, Some(&id))?)
+            } else {
+                None
+            },
+            setpoint: if mavros {
+                Some(node.publisher(&topics::MAVROS_SETPOINT_GLOBAL, Some(&id))?)
+            } else {
+                None
+            },
+        })
+    }
+
+    /// Publishes a goal in every form the vehicle takes.
+    pub fn goal(&self, g: &Goal) {
+        self.goal.publish(cv::goal_msg(&self.georef, g));
+        self.goal_fix.publish(cv::goal_fix_msg(&self.georef, g));
+        if let Some(s) = &self.setpoint {
+            s.publish(cv::setpoint_msg(&self.georef, g));
+        }
+    }
+
+    /// Publishes a claim to the fleet.
+    pub fn claim(&self, c: &Claim) {
+        self.claims.publish(cv::claim_msg(&self.georef, c));
+    }
+
+    /// Publishes a bridged vehicle's pose.
+    pub fn pose(&self, p: &VehiclePose) {
+        if let Some(tf) = &self.tf {
+            tf.publish(cv::tf_msg(std::slice::from_ref(p)));
+        }
+        if let Some(pose) = &self.pose {
+            pose.publish(cv::pose_msg(p));
+        }
+        if let Some(fix) = &self.fix {
+            fix.publish(cv::fix_msg(&self.georef, p));
+        }
+    }
+}
+
+/// What a bridged vehicle sends its planner node.
+pub enum VehicleMsg {
+    /// `<ns>/pose`.
+    Pose(PoseStamped),
+    /// `<ns>/fix` or the MAVROS global position.
+    Fix(NavSatFix),
+}
+
+/// A planner's inputs from a bridged vehicle (none for a simulated one, whose pose is on
+/// `/tf`).
+pub struct VehicleIn {
+    pose: Option<In<PoseStamped>>,
+    fix: Option<In<NavSatFix>>,
+}
+
+impl VehicleIn {
+    /// The inputs of `agent` reached through `bridge`. The fix subscriptions are best effort,
+    /// so that they match any GNSS driver (MAVROS publishes best effort).
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn new(node: &mut RosNode, agent: AgentId, bridge: Bridge) -> Result<VehicleIn, Error> {
+        let id = agent.to_string();
+        let best_effort = qos::for_class(hetpatrol_msgs::topics::QosClass::SensorBestEffort);
+        Ok(match bridge {
+            Bridge::Sim => VehicleIn {
+                pose: None,
+                fix: None,
+            },
+            Bridge::Ros => VehicleIn {
+                pose: Some(node.subscription_with(
+                    &topics::POSE,
+                    Some(&id),
+                    best_effort.clone(),
+                )?),
+                fix: Some(node.subscription_with(&topics::FIX, Some(&id), best_effort)?),
+            },
+            Bridge::Mavros => VehicleIn {
+                pose: None,
+                fix: Some(node.subscription(&topics::MAVROS_GLOBAL_POSITION, Some(&id))?),
+            },
+        })
+    }
+
+    /// Adds these inputs to a node's, mapped by `f`.
+    pub fn add_to<'a, I: 'a>(
+        &'a self,
+        inputs: &mut Inputs<'a, I>,
+        f: impl Fn(VehicleMsg) -> I + Copy + 'a,
+    ) {
+        if let Some(p) = &self.pose {
+            inputs.add(p, move |m| f(VehicleMsg::Pose(m)));
+        }
+        if let Some(x) = &self.fix {
+            inputs.add(x, move |m| f(VehicleMsg::Fix(m)));
+        }
+    }
+
+    /// The topic of the fix input, for reject counters.
+    pub fn fix_topic(&self) -> &str {
+        self.fix.as_ref().map_or("(fix)", In::topic)
+    }
+
+    /// The topic of the pose input, for reject counters.
+    pub fn pose_topic(&self) -> &str {
+        self.pose.as_ref().map_or("(pose)", In::topic)
+    }
+}

@@ -1,0 +1,412 @@
+//! The `asv` node's handler: when the vehicle is due, where it goes next.
+//!
+//! The planner sees what a real system has: its own pose, the other vehicles' poses (`/tf`),
+//! the map, the latest estimate and idleness maps, and the other planners' claims. It
+//! decides for itself when its vehicle is due:
+//!
+//! * it has no goal yet, or
+//! * its pose is in the goal cell and the move's time (`movement_length` cells at the ASV's
+//!   speed) has passed since the goal was set, or
+//! * `goal_timeout_factor` times the move's time has passed (blocked, or slower than
+//!   planned). In lockstep the factor is 1: a simulated move always takes exactly its time,
+//!   so the planner decides at every move's end, as the thesis's fleet does.
+//!
+//! A decision is a [`Goal`] for the vehicle and a [`Claim`] for the fleet, stamped with the
+//! pose that made it due; the claim goes out again every `heartbeat_s` as the planner's
+//! heartbeat. With a `mavros` bridge the node also turns the autopilot's fixes into the
+//! vehicle's pose ([`AsvOutput::Pose`]).
+use std::collections::BTreeMap;
+
+use hetpatrol_grid::{stream_seed, Cell, GridMap, Heading, LatLon, LoadedMap};
+use hetpatrol_protocol::{
+    AgentId, AgentKind, Claim, Goal, Helm, Kinematics, Reject, RejectKind, Roster, Stamp,
+    VehiclePose,
+};
+
+use crate::{AsvParams, Bridge, RandomNonRedundant};
+
+/// How the node runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AsvConfig {
+    /// The vehicle.
+    pub agent: AgentId,
+    /// Deterministic mode (the goal timeout factor is 1).
+    pub lockstep: bool,
+    /// The fleet seed: the planner's random stream is `stream_seed(seed, "asv", k)`.
+    pub seed: u64,
+    /// Vehicle speeds.
+    pub kinematics: Kinematics,
+}
+
+/// What the node takes in.
+#[derive(Clone, Copy, Debug)]
+pub enum AsvInput<'a> {
+    /// Vehicle poses (one TF message, or the vehicle's own `<ns>/pose`).
+    Poses(&'a [VehiclePose]),
+    /// A bridged autopilot's fix: where the vehicle is, in WGS-84.
+    Fix {
+        /// When.
+        stamp: Stamp,
+        /// Where.
+        at: LatLon,
+    },
+    /// Another planner's claim.
+    Claim(&'a Claim),
+    /// The latest estimate's stamp (planners that weigh the estimate wait for it).
+    Estimate(Stamp),
+    /// The latest idleness maps' stamp.
+    Idleness(Stamp),
+    /// The wall clock, seconds since the node started (heartbeat).
+    Wall(f64),
+}
+
+/// What the node sends out.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AsvOutput {
+    /// The vehicle's next goal.
+    Goal(Goal),
+    /// The claim of that goal (also re-sent as the heartbeat).
+    Claim(Claim),
+    /// The vehicle's pose, from a bridged fix: the shell publishes it on `<ns>/pose`, `/tf`
+    /// and `<ns>/fix`.
+    Pose(VehiclePose),
+    /// A refused input.
+    Rejected(Reject),
+}
+
+/// The goal `length` mini-moves away along `heading`, stopping before land: what a
+/// heading-based planner sends. `None` (hold) gives `from` itself.
+pub fn goal_along(map: &GridMap, from: Cell, heading: Option<Heading>, length: u32) -> Cell {
+    let Some(h) = heading else {
+        return from;
+    };
+    let mut goal = from;
+    for _ in 0..length {
+        let next = goal.offset(h, 1);
+        if !map.is_water(next) {
+            break;
+        }
+        goal = next;
+    }
+    goal
+}
+
+/// The ASV planner's handler.
+#[derive(Debug)]
+pub struct AsvNode {
+    loaded: LoadedMap,
+    roster: Roster,
+    cfg: AsvConfig,
+    params: AsvParams,
+    planner: RandomNonRedundant,
+    helm: Helm,
+    others: BTreeMap<AgentId, Cell>,
+    claims: BTreeMap<AgentId, Claim>,
+    estimate: Option<Stamp>,
+    idleness: Option<Stamp>,
+}
+
+impl AsvNode {
+    /// The planner of `cfg.agent` over `loaded`.
+    pub fn new(loaded: LoadedMap, roster: Roster, params: AsvParams, cfg: AsvConfig) -> AsvNode {
+        let mut planner = RandomNonRedundant::new(params.lookahead, 0);
+        planner.reset(stream_seed(cfg.seed, "asv", u64::from(cfg.agent.index)));
+        let factor = if cfg.lockstep {
+            1.0
+        } else {
+            params.goal_timeout_factor
+        };
+        AsvNode {
+            helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
+            loaded,
+            roster,
+            cfg,
+            params,
+            planner,
+            others: BTreeMap::new(),
+            claims: BTreeMap::new(),
+            estimate: None,
+            idleness: None,
+        }
+    }
+
+    /// Starts a new episode of `seed`.
+    pub fn reset(&mut self, seed: u64) {
+        self.cfg.seed = seed;
+        self.planner
+            .reset(stream_seed(seed, "asv", u64::from(self.cfg.agent.index)));
+        self.helm.reset();
+        self.others.clear();
+        self.claims.clear();
+        self.estimate = None;
+        self.idleness = None;
+    }
+
+    /// The vehicle.
+    pub fn agent(&self) -> AgentId {
+        self.cfg.agent
+    }
+
+    /// The current goal.
+    pub fn goal(&self) -> Option<Goal> {
+        self.helm.goal()
+    }
+
+    /// The vehicle's last pose.
+    pub fn pose(&self) -> Option<VehiclePose> {
+        self.helm.pose()
+    }
+
+    /// The claims of the other planners, by vehicle.
+    pub fn claims(&self) -> &BTreeMap<AgentId, Claim> {
+        &self.claims
+    }
+
+    /// The bridge mode.
+    pub fn bridge(&self) -> Bridge {
+        self.params.bridge
+    }
+
+    /// The map and its georeference.
+    pub fn map(&self) -> &LoadedMap {
+        &self.loaded
+    }
+
+    /// Handles one input.
+    pub fn handle(&mut self, input: AsvInput<'_>, out: &mut Vec<AsvOutput>) {
+        match input {
+            AsvInput::Poses(poses) => {
+                let mut own = None;
+                for p in poses {
+                    if !self.roster.contains(p.agent) {
+                        out.push(AsvOutput::Rejected(Reject::new(
+                            RejectKind::UnknownAgent,
+                            format!("pose of {}, which is not in this fleet", p.agent),
+                        )));
+                        continue;
+                    }
+                    if !self.loaded.map.contains(p.cell) {
+                        out.push(AsvOutput::Rejected(Reject::new(
+                            RejectKind::OffMap,
+                            format!("pose of {} at {} is off the map", p.agent, p.cell),
+                        )));
+                        continue;
+                    }
+                    if p.agent == self.cfg.agent {
+                        own = Some(*p);
+                    } else if p.agent.kind == AgentKind::Asv {
+                        self.others.insert(p.agent, p.cell);
+                    }
+                }
+                // Decide after the whole message: the others' poses of the same state count.
+                if let Some(p) = own {
+                    self.own_pose(p, out);
+                }
+            }
+            AsvInput::Fix { stamp, at } => match self.helm.fix(&self.loaded.georef, stamp, at) {
+                Ok(p) => {
+                    out.push(AsvOutput::Pose(p));
+                    self.own_pose(p, out);
+                }
+                Err(r) => out.push(AsvOutput::Rejected(r)),
+            },
+            AsvInput::Claim(c) => {
+                if c.agent != self.cfg.agent && self.roster.contains(c.agent) {
+                    self.claims.insert(c.agent, *c);
+                }
+            }
+            AsvInput::Estimate(s) => self.estimate = Some(s),
+            AsvInput::Idleness(s) => self.idleness = Some(s),
+            AsvInput::Wall(t) => {
+                if let Some(c) = self.helm.wall(t) {
+                    out.push(AsvOutput::Claim(c));
+                }
+            }
+        }
+    }
+
+    fn own_pose(&mut self, p: VehiclePose, out: &mut Vec<AsvOutput>) {
+        if !self.helm.pose_in(p) {
+            return;
+        }
+        let others: Vec<Cell> = self.others.values().copied().collect();
+        let map = &self.loaded.map;
+        let heading = self.planner.plan(map, p.cell, &others);
+        let cell = goal_along(map, p.cell, heading, self.cfg.kinematics.movement_length);
+        let (goal, claim) = self
+            .helm
+            .decide(cell, self.cfg.kinematics.asv_move_s(), 0.0);
+        out.push(AsvOutput::Goal(goal));
+        out.push(AsvOutput::Claim(claim));
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use hetpatrol_grid::{Enu, Georeference};
+    use std::sync::Arc;
+
+    fn loaded() -> LoadedMap {
+        let map = GridMap::from_text(&"1 1 1 1 1 1 1 1 1 1\n".repeat(10)).unwrap();
+        LoadedMap {
+            georef: Georeference::new(LatLon::new(-25.3, -57.3), 10.0, 10, 10).unwrap(),
+            map: Arc::new(map),
+            description: "open".into(),
+        }
+    }
+
+    fn node(lockstep: bool) -> AsvNode {
+        AsvNode::new(
+            loaded(),
+            Roster::simulated(2, 1),
+            AsvParams::default(),
+            AsvConfig {
+                agent: AgentId::asv(0),
+                lockstep,
+                seed: 3,
+                kinematics: Kinematics {
+                    cell_size_m: 10.0,
+                    asv_speed_mps: 2.0,
+                    ..Kinematics::default()
+                },
+            },
+        )
+    }
+
+    fn pose(a: AgentId, t: f64, r: i32, c: i32) -> VehiclePose {
+        VehiclePose {
+            agent: a,
+            stamp: Stamp::from_secs_f64(t),
+            cell: Cell::new(r, c),
+            position: Enu::new(0.0, 0.0),
+            yaw: 0.0,
+        }
+    }
+
+    fn goals(out: &[AsvOutput]) -> Vec<Goal> {
+        out.iter()
+            .filter_map(|o| match o {
+                AsvOutput::Goal(g) => Some(*g),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn plans_like_the_random_mover_and_decides_when_due() {
+        let mut n = node(true);
+        let mut out = Vec::new();
+        let (a0, a1) = (AgentId::asv(0), AgentId::asv(1));
+        n.handle(
+            AsvInput::Poses(&[pose(a1, 0.0, 5, 6), pose(a0, 0.0, 5, 2)]),
+            &mut out,
+        );
+        let g = goals(&out);
+        assert_eq!(g.len(), 1, "due at once: no goal yet");
+        // The same decision as the planner core with the same stream and obstacles.
+        let map = n.map().map.clone();
+        let mut reference = RandomNonRedundant::new(4, 0);
+        reference.reset(stream_seed(3, "asv", 0));
+        let h = reference.plan(&map, Cell::new(5, 2), &[Cell::new(5, 6)]);
+        assert_eq!(g[0].cell, goal_along(&map, Cell::new(5, 2), h, 2));
+        assert_eq!(g[0].stamp, Stamp::ZERO);
+        assert!(matches!(out[1], AsvOutput::Claim(c) if c.cell == g[0].cell));
+        out.clear();
+        // A drone-only state: its own pose did not move on: not due.
+        n.handle(AsvInput::Poses(&[pose(a0, 3.0, 5, 2)]), &mut out);
+        assert!(goals(&out).is_empty());
+        // The move's end (2 cells of 10 m at 2 m/s = 10 s): due, wherever it ended.
+        n.handle(AsvInput::Poses(&[pose(a0, 10.0, 5, 3)]), &mut out);
+        assert_eq!(goals(&out).len(), 1);
+    }
+
+    #[test]
+    fn free_running_waits_for_arrival_or_the_timeout() {
+        let mut n = node(false);
+        let mut out = Vec::new();
+        let a0 = AgentId::asv(0);
+        n.handle(AsvInput::Poses(&[pose(a0, 0.0, 5, 5)]), &mut out);
+        let g = goals(&out)[0];
+        out.clear();
+        // In the goal cell before the move's time: not yet (one move per move period).
+        n.handle(
+            AsvInput::Poses(&[pose(a0, 6.0, g.cell.row, g.cell.col)]),
+            &mut out,
+        );
+        assert!(goals(&out).is_empty());
+        // Arrived and the time is up.
+        n.handle(
+            AsvInput::Poses(&[pose(a0, 10.5, g.cell.row, g.cell.col)]),
+            &mut out,
+        );
+        assert_eq!(goals(&out).len(), 1);
+        let g = goals(&out)[0];
+        out.clear();
+        // Stuck elsewhere: a new goal only after 3 × 10 s.
+        n.handle(AsvInput::Poses(&[pose(a0, 30.0, 0, 0)]), &mut out);
+        assert!(goals(&out).is_empty() || g.cell == Cell::new(0, 0));
+        n.handle(AsvInput::Poses(&[pose(a0, 41.0, 0, 0)]), &mut out);
+        assert_eq!(goals(&out).len(), 1);
+        // The heartbeat re-sends the last claim.
+        out.clear();
+        n.handle(AsvInput::Wall(5.0), &mut out);
+        assert!(matches!(out[..], [AsvOutput::Claim(_)]));
+        out.clear();
+        n.handle(AsvInput::Wall(5.5), &mut out);
+        assert!(out.is_empty(), "once a second");
+    }
+
+    #[test]
+    fn a_bridged_fix_becomes_the_vehicles_pose() {
+        let mut n = node(false);
+        let mut out = Vec::new();
+        let c = Cell::new(4, 7);
+        let at = n.map().georef.cell_to_latlon(c);
+        n.handle(
+            AsvInput::Fix {
+                stamp: Stamp::from_secs_f64(1.0),
+                at,
+            },
+            &mut out,
+        );
+        let p = out
+            .iter()
+            .find_map(|o| match o {
+                AsvOutput::Pose(p) => Some(*p),
+                _ => None,
+            })
+            .unwrap();
+        assert_eq!((p.agent, p.cell), (AgentId::asv(0), c));
+        assert_eq!(goals(&out).len(), 1, "and it plans from it");
+        out.clear();
+        n.handle(
+            AsvInput::Fix {
+                stamp: Stamp::from_secs_f64(2.0),
+                at: LatLon::new(f64::NAN, 0.0),
+            },
+            &mut out,
+        );
+        assert!(matches!(&out[..], [AsvOutput::Rejected(r)] if r.kind == RejectKind::NoFix));
+        out.clear();
+        n.handle(
+            AsvInput::Fix {
+                stamp: Stamp::from_secs_f64(2.0),
+                at: LatLon::new(-20.0, -57.3),
+            },
+            &mut out,
+        );
+        assert!(matches!(&out[..], [AsvOutput::Rejected(r)] if r.kind == RejectKind::OffMap));
+    }
+
+    #[test]
+    fn goals_along_a_heading_stop_before_land() {
+        let map = GridMap::from_text("0 0 0 0 0 0\n0 1 1 1 1 0\n0 0 0 0 0 0\n").unwrap();
+        let east = Heading::from_action(2);
+        assert_eq!(goal_along(&map, Cell::new(1, 1), east, 2), Cell::new(1, 3));
+        assert_eq!(goal_along(&map, Cell::new(1, 3), east, 2), Cell::new(1, 4));
+        assert_eq!(goal_along(&map, Cell::new(1, 4), east, 2), Cell::new(1, 4));
+        assert_eq!(goal_along(&map, Cell::new(1, 4), None, 2), Cell::new(1, 4));
+    }
+}

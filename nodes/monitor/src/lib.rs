@@ -1,0 +1,189 @@
+//! The monitor node's core: what a person watching the fleet wants to see, collected from the
+//! fleet's own topics.
+//!
+//! # Brief overview
+//!
+//! * [`Trails`] — every vehicle's path, cell by cell, from its poses: the one decoder of
+//!   trails, for the live monitor and the headless renders alike.
+//! * [`MonitorNode`] — metrics over time, the latest estimate, idleness maps and ground
+//!   truth, the trails, and a progress line about once a second; [`csv`] turns the metrics
+//!   into the run's CSV.
+//!
+//! | direction | topic | what |
+//! |---|---|---|
+//! | in | `/fleet/metrics` | the coordinator's metrics |
+//! | in | `/importance_estimate`, `/idleness/asv`, `/idleness/total`, `/world/ground_truth` | the latest maps |
+//! | in | `/tf` | every vehicle's pose: the trails |
+//!
+//! ```
+//! use hetpatrol_grid::{Cell, Enu};
+//! use hetpatrol_monitor::Trails;
+//! use hetpatrol_protocol::{AgentId, Stamp, VehiclePose};
+//! let mut t = Trails::default();
+//! let at = |c| VehiclePose { agent: AgentId::asv(0), stamp: Stamp::ZERO, cell: c, position: Enu::new(0.0, 0.0), yaw: 0.0 };
+//! t.record(&[at(Cell::new(1, 1)), at(Cell::new(1, 1)), at(Cell::new(1, 3))]);
+//! assert_eq!(t.of(AgentId::asv(0)), &[Cell::new(1, 1), Cell::new(1, 3)]);
+//! ```
+#![warn(missing_docs)]
+
+#[cfg(feature = "ros")]
+pub mod ros;
+
+use std::collections::BTreeMap;
+
+use hetpatrol_coordinator::MetricsReport;
+use hetpatrol_grid::Cell;
+use hetpatrol_protocol::{AgentId, AgentKind, VehiclePose};
+
+/// Every vehicle's path: the cells of its successive poses, repeats dropped.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trails {
+    paths: BTreeMap<AgentId, Vec<Cell>>,
+}
+
+impl Trails {
+    /// Adds poses.
+    pub fn record(&mut self, poses: &[VehiclePose]) {
+        for p in poses {
+            let path = self.paths.entry(p.agent).or_default();
+            if path.last() != Some(&p.cell) {
+                path.push(p.cell);
+            }
+        }
+    }
+
+    /// The path of one vehicle.
+    pub fn of(&self, a: AgentId) -> &[Cell] {
+        self.paths.get(&a).map_or(&[], Vec::as_slice)
+    }
+
+    /// The paths of every vehicle of `kind`, by index (empty for vehicles never seen).
+    pub fn of_kind(&self, kind: AgentKind) -> Vec<Vec<Cell>> {
+        let n = self
+            .paths
+            .keys()
+            .filter(|a| a.kind == kind)
+            .map(|a| a.index + 1)
+            .max()
+            .unwrap_or(0);
+        (0..n)
+            .map(|k| {
+                let a = AgentId { kind, index: k };
+                self.of(a).to_vec()
+            })
+            .collect()
+    }
+
+    /// Forgets everything.
+    pub fn clear(&mut self) {
+        self.paths.clear();
+    }
+}
+
+/// What the monitor takes in.
+#[derive(Clone, Copy, Debug)]
+pub enum MonitorInput<'a> {
+    /// The coordinator's metrics.
+    Metrics(&'a MetricsReport),
+    /// The latest estimate.
+    Estimate(&'a [f32]),
+    /// The latest ASV idleness.
+    AsvIdleness(&'a [f32]),
+    /// The latest total idleness.
+    TotalIdleness(&'a [f32]),
+    /// The ground truth (simulation).
+    Truth(&'a [f32]),
+    /// Vehicle poses.
+    Poses(&'a [VehiclePose]),
+    /// The wall clock, seconds since start.
+    Wall(f64),
+}
+
+/// The monitor's handler.
+#[derive(Debug, Default)]
+pub struct MonitorNode {
+    /// Every metrics report, in arrival order.
+    pub metrics: Vec<MetricsReport>,
+    /// The latest estimate.
+    pub estimate: Option<Vec<f32>>,
+    /// The latest ASV idleness.
+    pub asv_idleness: Option<Vec<f32>>,
+    /// The latest total idleness.
+    pub total_idleness: Option<Vec<f32>>,
+    /// The latest ground truth.
+    pub truth: Option<Vec<f32>>,
+    /// The vehicles' paths.
+    pub trails: Trails,
+    wall: f64,
+    last_print: f64,
+}
+
+impl MonitorNode {
+    /// Handles one input; returns a progress line when one is due (about once a second,
+    /// on new metrics).
+    pub fn handle(&mut self, input: MonitorInput<'_>) -> Option<String> {
+        match input {
+            MonitorInput::Metrics(m) => {
+                self.metrics.push(*m);
+                if self.wall - self.last_print >= 1.0 || self.metrics.len() == 1 {
+                    self.last_print = self.wall;
+                    return Some(progress(m));
+                }
+            }
+            MonitorInput::Estimate(f) => self.estimate = Some(f.to_vec()),
+            MonitorInput::AsvIdleness(f) => self.asv_idleness = Some(f.to_vec()),
+            MonitorInput::TotalIdleness(f) => self.total_idleness = Some(f.to_vec()),
+            MonitorInput::Truth(f) => self.truth = Some(f.to_vec()),
+            MonitorInput::Poses(p) => self.trails.record(p),
+            MonitorInput::Wall(t) => self.wall = self.wall.max(t),
+        }
+        None
+    }
+
+    /// The latest metrics.
+    pub fn last(&self) -> Option<&MetricsReport> {
+        self.metrics.last()
+    }
+}
+
+/// One progress line.
+pub fn progress(m: &MetricsReport) -> String {
+    let err = if m.estimate_rmse.is_nan() {
+        String::new()
+    } else {
+        format!("  estimate RMSE {:.4}", m.estimate_rmse)
+    };
+    format!(
+        "t = {:9.1} s  events {:5}  vehicles {}+{}  coverage {:5.1}%  total idleness {:.3}{err}",
+        m.sim_time_s,
+        m.event_index,
+        m.asvs_online,
+        m.drones_online,
+        100.0 * m.coverage,
+        m.mean_total_idleness
+    )
+}
+
+/// The metrics as CSV text, one row per report.
+pub fn csv(rows: &[MetricsReport]) -> String {
+    let mut s = String::from(
+        "event_index,sim_time_s,coverage,mean_asv_idleness,mean_total_idleness,weighted_idleness,estimate_mse,estimate_rmse,estimate_w_rmse,asvs_online,drones_online\n",
+    );
+    for m in rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            m.event_index,
+            m.sim_time_s,
+            m.coverage,
+            m.mean_asv_idleness,
+            m.mean_total_idleness,
+            m.weighted_idleness,
+            m.estimate_mse,
+            m.estimate_rmse,
+            m.estimate_w_rmse,
+            m.asvs_online,
+            m.drones_online
+        ));
+    }
+    s
+}

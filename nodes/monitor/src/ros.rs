@@ -1,0 +1,111 @@
+//! The `fleet_monitor` node: the [`MonitorNode`] over DDS, printing progress.
+//!
+//! | direction | topic | type | QoS |
+//! |---|---|---|---|
+//! | in | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | map |
+//! | in | `/importance_estimate`, `/idleness/asv`, `/idleness/total`, `/world/ground_truth` | `std_msgs/Float32MultiArray` | map |
+//! | in | `/tf` | `tf2_msgs/TFMessage` | tf |
+use std::ops::ControlFlow;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use hetpatrol_coordinator::MetricsReport;
+use hetpatrol_msgs::hetpatrol_msgs::FleetMetrics;
+use hetpatrol_msgs::std_msgs::Float32MultiArray;
+use hetpatrol_msgs::tf2_msgs::TFMessage;
+use hetpatrol_msgs::topics;
+use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, WallClock};
+use hetpatrol_world::WorldParams;
+
+use crate::{MonitorInput, MonitorNode};
+
+enum In {
+    Metrics(FleetMetrics),
+    Grid(u8, Float32MultiArray),
+    Tf(TFMessage),
+}
+
+/// The metrics message as the coordinator's report.
+pub fn report_of(m: &FleetMetrics) -> MetricsReport {
+    MetricsReport {
+        stamp: cv::stamp_of(m.header.stamp),
+        event_index: m.event_index,
+        sim_time_s: m.sim_time,
+        coverage: f64::from(m.coverage),
+        mean_asv_idleness: f64::from(m.mean_asv_idleness),
+        mean_total_idleness: f64::from(m.mean_total_idleness),
+        weighted_idleness: f64::from(m.weighted_idleness),
+        estimate_mse: f64::from(m.estimate_mse),
+        estimate_rmse: f64::from(m.estimate_rmse),
+        estimate_w_rmse: f64::from(m.estimate_w_rmse),
+        asvs_online: m.asvs_online,
+        drones_online: m.drones_online,
+    }
+}
+
+/// Runs the monitor until shutdown, sharing what it saw in `seen`; prints progress unless
+/// `quiet`.
+///
+/// # Errors
+/// Setup failures.
+pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Result<(), Error> {
+    let world: WorldParams = setup.params.node("world_sim", "")?;
+    let loaded = world
+        .map_source()
+        .load()
+        .map_err(|e| Error::Setup(format!("monitor: loading the map: {e}")))?;
+    let (map, georef) = (loaded.map.clone(), loaded.georef.clone());
+    let mut node = setup.node()?;
+    let name = node.name().to_owned();
+    let rejects = node.rejects().clone();
+    let metrics = node.subscription(&topics::FLEET_METRICS, None)?;
+    let estimate = node.subscription(&topics::IMPORTANCE_ESTIMATE, None)?;
+    let asv = node.subscription(&topics::ASV_IDLENESS, None)?;
+    let total = node.subscription(&topics::TOTAL_IDLENESS, None)?;
+    let truth = node.subscription(&topics::GROUND_TRUTH, None)?;
+    let tf = node.subscription(&topics::TF, None)?;
+    let mut inputs = Inputs::new();
+    inputs.add(&metrics, In::Metrics);
+    inputs.add(&estimate, |m| In::Grid(0, m));
+    inputs.add(&asv, |m| In::Grid(1, m));
+    inputs.add(&total, |m| In::Grid(2, m));
+    inputs.add(&truth, |m| In::Grid(3, m));
+    inputs.add(&tf, In::Tf);
+    let clock = WallClock::new();
+    inputs.run(&setup.shutdown, |item| {
+        let mut core = match seen.lock() {
+            Ok(c) => c,
+            Err(p) => p.into_inner(),
+        };
+        core.handle(MonitorInput::Wall(clock.secs()));
+        let line = match item {
+            Incoming::Msg(In::Metrics(m)) => core.handle(MonitorInput::Metrics(&report_of(&m))),
+            Incoming::Msg(In::Grid(k, g)) => match cv::field_from_array(&map, &g) {
+                Ok(f) => core.handle(match k {
+                    0 => MonitorInput::Estimate(&f),
+                    1 => MonitorInput::AsvIdleness(&f),
+                    2 => MonitorInput::TotalIdleness(&f),
+                    _ => MonitorInput::Truth(&f),
+                }),
+                Err(r) => {
+                    rejects.refuse(&name, "(grid)", &r);
+                    None
+                }
+            },
+            Incoming::Msg(In::Tf(m)) => {
+                core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0))
+            }
+            Incoming::Undecodable { topic, error } => {
+                rejects.reject(&name, &topic, "undecodable", &error);
+                None
+            }
+            Incoming::Tick => None,
+        };
+        if let Some(l) = line.filter(|_| !quiet) {
+            println!("{l}");
+        }
+        ControlFlow::Continue(Duration::from_millis(100))
+    });
+    Ok(())
+}
