@@ -69,6 +69,9 @@ pub struct LaunchArgs {
     /// With --processes: start a node again when it dies (the world's end still ends the run).
     #[arg(long)]
     pub respawn: bool,
+    /// With --respawn: seconds to wait before starting a dead node again.
+    #[arg(long, default_value_t = 1.0, value_name = "SECONDS")]
+    pub respawn_delay: f64,
     /// Sim time to run (seconds, or 90s, 30m, 6h): the run ends with the first event past it.
     #[arg(long, default_value = "6h", value_parser = parse_duration)]
     pub duration: f64,
@@ -429,6 +432,9 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
     if a.rtf.is_nan() || a.rtf < 0.0 {
         bail!("--rtf must be >= 0");
     }
+    if !(a.respawn_delay.is_finite() && a.respawn_delay >= 0.0) {
+        bail!("--respawn-delay must be a number of seconds >= 0");
+    }
     hetpatrol_shell::quiet_dds_logs();
     let plan = LaunchPlan::of_args(&a)?;
     let disco = discovery(&a)?;
@@ -516,7 +522,7 @@ fn start_child(a: &LaunchArgs, exe: &Path, ns: &str, name: &str) -> Result<Child
 
 /// Runs one child process per node (the monitor in this process) until the world's child
 /// ends; supervises the others: a node that dies is reported and, with `--respawn`, started
-/// again after a second. Returns what the monitor saw.
+/// again after `--respawn-delay`. Returns what the monitor saw.
 fn run_processes(
     a: &LaunchArgs,
     plan: &LaunchPlan,
@@ -565,7 +571,8 @@ fn run_processes(
                                 c.what
                             );
                             if a.respawn {
-                                c.next_start = Some(Instant::now() + Duration::from_secs(1));
+                                c.next_start =
+                                    Some(Instant::now() + Duration::from_secs_f64(a.respawn_delay));
                             }
                         }
                     }

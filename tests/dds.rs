@@ -109,8 +109,23 @@ fn on_the_wire(m: &MetricsReport) -> Vec<u64> {
     ]
 }
 
-fn bits(v: &[f32]) -> Vec<u32> {
-    v.iter().map(|x| x.to_bits()).collect()
+/// Asserts two fields are identical bit for bit; on failure names the first cells that
+/// differ instead of printing thousands of values.
+fn assert_same(a: &[f32], b: &[f32], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: sizes");
+    let diff: Vec<(usize, f32, f32)> = a
+        .iter()
+        .zip(b)
+        .enumerate()
+        .filter(|(_, (x, y))| x.to_bits() != y.to_bits())
+        .map(|(i, (x, y))| (i, *x, *y))
+        .collect();
+    assert!(
+        diff.is_empty(),
+        "{what}: {} cells differ, first (index, live, headless): {:?}",
+        diff.len(),
+        &diff[..diff.len().min(8)]
+    );
 }
 
 /// Runs `plan` live in this process under a watchdog.
@@ -132,13 +147,9 @@ fn assert_identical(live: &LiveRun, bus: &HeadlessBus, metrics: &[MetricsReport]
     assert_eq!(w.stamp(), bus.world_node().stamp(), "the last state's time");
     assert_eq!(w.world().asvs(), bus.world().asvs(), "ASV cells");
     assert_eq!(w.world().drones(), bus.world().drones(), "drone cells");
-    assert_eq!(
-        bits(w.truth()),
-        bits(bus.world_node().truth()),
-        "ground truth"
-    );
+    assert_same(w.truth(), bus.world_node().truth(), "ground truth");
     let (lo, ho) = (live.estimator.observations(), bus.observations());
-    assert_eq!(bits(lo.miopic()), bits(ho.miopic()), "miopic map");
+    assert_same(lo.miopic(), ho.miopic(), "miopic map");
     assert_eq!(lo.exact(), ho.exact(), "exact cells");
     assert_eq!(
         lo.visited().as_slice(),
@@ -146,22 +157,17 @@ fn assert_identical(live: &LiveRun, bus: &HeadlessBus, metrics: &[MetricsReport]
         "visited mask"
     );
     let (le, he) = (live.estimator.estimate(), bus.estimate());
-    assert_eq!(bits(&le.mean), bits(&he.mean), "estimate");
-    assert_eq!(
-        le.std.as_deref().map(bits),
-        he.std.as_deref().map(bits),
-        "estimate std"
-    );
+    assert_same(&le.mean, &he.mean, "estimate");
+    assert_eq!(le.std.is_some(), he.std.is_some(), "estimate std");
+    if let (Some(l), Some(h)) = (&le.std, &he.std) {
+        assert_same(l, h, "estimate std");
+    }
     let (lc, hc) = (&live.coordinator, bus.coordinator());
-    assert_eq!(
-        bits(lc.idleness().asv()),
-        bits(hc.idleness().asv()),
-        "ASV idleness"
-    );
-    assert_eq!(
-        bits(lc.idleness().total()),
-        bits(hc.idleness().total()),
-        "total idleness"
+    assert_same(lc.idleness().asv(), hc.idleness().asv(), "ASV idleness");
+    assert_same(
+        lc.idleness().total(),
+        hc.idleness().total(),
+        "total idleness",
     );
     assert_eq!(lc.rewards(), hc.rewards(), "the last event's rewards");
     assert_eq!(
@@ -335,15 +341,15 @@ fn any_start_order_gives_the_same_run() {
                 bus.world().drones(),
                 "{order:?}"
             );
-            assert_eq!(
-                bits(run.estimator.observations().miopic()),
-                bits(bus.observations().miopic()),
-                "{order:?}: miopic map"
+            assert_same(
+                run.estimator.observations().miopic(),
+                bus.observations().miopic(),
+                &format!("{order:?}: miopic map"),
             );
-            assert_eq!(
-                bits(run.coordinator.idleness().total()),
-                bits(bus.idleness().total()),
-                "{order:?}: total idleness"
+            assert_same(
+                run.coordinator.idleness().total(),
+                bus.idleness().total(),
+                &format!("{order:?}: total idleness"),
             );
             assert_eq!(
                 run.coordinator.reward_totals(),
@@ -420,6 +426,16 @@ fn bad_messages_into_a_running_fleet_are_counted_and_change_nothing() {
                 .publisher(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)
                 .unwrap();
             let goals = node.publisher(&topics::GOAL, Some("asv_1")).unwrap();
+            let tf = node.publisher(&topics::TF, None).unwrap();
+            // A pose of asv_0 far in the future: were it taken, no real pose would be new
+            // enough to replace it.
+            let future_pose = convert::tf_msg(&[hetpatrol_protocol::VehiclePose {
+                agent: hetpatrol_protocol::AgentId::asv(0),
+                stamp: Stamp::from_secs_f64(1e9),
+                cell: water,
+                position: georef.cell_to_enu(water),
+                yaw: 0.0,
+            }]);
             let fix = georef.cell_to_latlon(water);
             let sample = |secs: i32, agent: &str| WaterSample {
                 header: Header::map(Time {
@@ -474,6 +490,7 @@ fn bad_messages_into_a_running_fleet_are_counted_and_change_nothing() {
                 images.publish(image.clone());
                 // A goal far off the map.
                 goals.publish(off_map.clone());
+                tf.publish(future_pose.clone());
                 std::thread::sleep(Duration::from_millis(50));
             }
         })
@@ -498,6 +515,7 @@ fn bad_messages_into_a_running_fleet_are_counted_and_change_nothing() {
         ("/lockstep/tick", "wrong_size"),
         ("/importance_estimate/image", "out_of_range"),
         ("/asv_1/goal", "off_map"),
+        ("/tf", "future"),
     ] {
         assert!(has(topic, kind), "no {kind} on {topic} in {counts:?}");
     }
@@ -511,19 +529,20 @@ fn bad_messages_into_a_running_fleet_are_counted_and_change_nothing() {
     };
     let (bus, _) = headless(&plan0, events);
     assert_eq!(run.world.world().asvs(), bus.world().asvs());
-    assert_eq!(
-        bits(run.estimator.observations().miopic()),
-        bits(bus.observations().miopic()),
-        "no bad sample or snapshot reached the map"
+    assert_same(
+        run.estimator.observations().miopic(),
+        bus.observations().miopic(),
+        "no bad sample or snapshot reached the map",
     );
-    assert_eq!(
-        bits(&run.estimator.estimate().mean),
-        bits(&bus.estimate().mean)
+    assert_same(
+        &run.estimator.estimate().mean,
+        &bus.estimate().mean,
+        "estimate",
     );
-    assert_eq!(
-        bits(run.coordinator.idleness().total()),
-        bits(bus.idleness().total()),
-        "no bad estimate reached the idleness"
+    assert_same(
+        run.coordinator.idleness().total(),
+        bus.idleness().total(),
+        "no bad estimate reached the idleness",
     );
     assert_eq!(
         run.coordinator.reward_totals(),
@@ -662,14 +681,19 @@ fn launch_in_threads_and_in_processes_end_alike() {
         );
         let text = std::fs::read_to_string(&csv).unwrap();
         assert!(
-            text.starts_with("event_index,sim_time_s,coverage"),
+            text.starts_with("stamp_s,event_index,sim_time_s,coverage"),
             "{mode}"
         );
         last_lines.push(text.lines().last().unwrap().to_owned());
     }
     // Lockstep: the same final metrics whatever the process layout.
     assert_eq!(last_lines[0], last_lines[1]);
-    assert!(last_lines[0].starts_with("40,"), "{}", last_lines[0]);
+    assert_eq!(
+        last_lines[0].split(',').nth(1),
+        Some("40"),
+        "{}",
+        last_lines[0]
+    );
 }
 
 /// The `map`-frame position of a cell's centre.
@@ -767,4 +791,195 @@ fn a_free_running_estimator_takes_a_real_vehicles_samples() {
     assert_eq!(rejects.total(), 0, "{:?}", rejects.counts());
     sd.request();
     est_thread.join().unwrap().unwrap();
+}
+
+/// One row of the launch CSV.
+#[derive(Debug)]
+struct Row {
+    stamp_s: f64,
+    coverage: f64,
+    estimate_rmse: f64,
+    asvs_online: u32,
+}
+
+fn csv_rows(text: &str) -> Vec<Row> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, c, r, a) = (
+        col("stamp_s"),
+        col("coverage"),
+        col("estimate_rmse"),
+        col("asvs_online"),
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Row {
+                stamp_s: f[t].parse().unwrap(),
+                coverage: f[c].parse().unwrap(),
+                estimate_rmse: f[r].parse().unwrap(),
+                asvs_online: f[a].parse().unwrap(),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
+    // A wall-time fleet on a pond, one process per node, restarting the dead after 5 s.
+    // kill -9 one ASV's planner, then the estimator, then the coordinator; the rest must go
+    // on, the coordinator must drop the ASV within vehicle_timeout_s and count it again once
+    // it is back, and the restarted estimator and coordinator must carry on from the data
+    // published before them instead of starting from an empty lake.
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
+    let dir = crate::util::tmp_dir("faults");
+    let csv = dir.join("faults.csv");
+    let d = domain();
+    let timeout_s = 2.0;
+    let mut args: Vec<String> = [
+        "launch",
+        "--processes",
+        "--respawn",
+        "--respawn-delay",
+        "5",
+        "--wall-time",
+        "--duration",
+        "46",
+        "--estimator",
+        "miopic",
+        "--quiet",
+        "--domain",
+    ]
+    .iter()
+    .map(|s| (*s).to_owned())
+    .collect();
+    args.push(d.domain_id.to_string());
+    args.extend(["--csv".to_owned(), csv.display().to_string()]);
+    args.extend([
+        "--png".to_owned(),
+        dir.join("faults.png").display().to_string(),
+    ]);
+    for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..])
+        .into_iter()
+        .chain([format!("vehicle_timeout_s:={timeout_s}")])
+    {
+        args.extend(["-p".to_owned(), o]);
+    }
+    let mut launch = Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
+        .args(&args)
+        .env("HETPATROL_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    // "node <ns> <name> pid <pid>[ (restart k)]" lines: the latest pid of each node.
+    let pids = Arc::new(std::sync::Mutex::new(std::collections::BTreeMap::<
+        String,
+        u32,
+    >::new()));
+    let reader = {
+        let pids = pids.clone();
+        let out = launch.stdout.take().unwrap();
+        std::thread::spawn(move || {
+            let mut lines = Vec::new();
+            for l in BufReader::new(out).lines().map_while(Result::ok) {
+                let f: Vec<&str> = l.split_whitespace().collect();
+                if f.len() >= 5 && f[0] == "node" && f[3] == "pid" {
+                    let key = format!("{} {}", f[1], f[2]);
+                    pids.lock().unwrap().insert(key, f[4].parse().unwrap());
+                }
+                lines.push(l);
+            }
+            lines
+        })
+    };
+    // Times are wall-clock Unix seconds, the CSV's `stamp_s` in wall time.
+    let t0 = Instant::now();
+    let kill = |node: &str, at_s: f64| -> f64 {
+        while t0.elapsed().as_secs_f64() < at_s {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        let pid = pids.lock().unwrap()[node];
+        let ok = Command::new("kill")
+            .args(["-9", &pid.to_string()])
+            .status()
+            .unwrap();
+        assert!(ok.success(), "kill -9 {pid} ({node})");
+        hetpatrol_shell::wall_stamp().as_secs_f64()
+    };
+    let asv_killed = kill("/asv_1 asv", 10.0);
+    let est_killed = kill("/ estimator", 20.0);
+    let coord_killed = kill("/ coordinator", 30.0);
+    let status = launch.wait().unwrap();
+    let stdout = reader.join().unwrap();
+    assert!(status.success(), "launch: {stdout:?}");
+    for node in ["/asv_1 asv", "/ estimator", "/ coordinator"] {
+        assert!(
+            stdout
+                .iter()
+                .any(|l| l.contains(node) && l.contains("(restart 1)")),
+            "{node} was not restarted: {stdout:?}"
+        );
+    }
+    let rows = csv_rows(&std::fs::read_to_string(&csv).unwrap());
+    let between = |a: f64, b: f64| -> Vec<&Row> {
+        rows.iter()
+            .filter(|r| r.stamp_s >= a && r.stamp_s < b)
+            .collect()
+    };
+    // Before the first kill every ASV is counted (once the fleet has found itself).
+    let settled = between(asv_killed - 4.0, asv_killed - 0.5);
+    assert!(
+        !settled.is_empty() && settled.iter().all(|r| r.asvs_online == 4),
+        "{settled:?}"
+    );
+    // Dropped within the timeout (plus a publication period and some slack), counted again
+    // after the restart.
+    let gone = between(asv_killed + timeout_s + 1.2, asv_killed + 5.0);
+    assert!(
+        !gone.is_empty() && gone.iter().all(|r| r.asvs_online == 3),
+        "{gone:?}"
+    );
+    let back = between(asv_killed + 5.0 + 3.0, est_killed - 0.5);
+    assert!(
+        !back.is_empty() && back.iter().all(|r| r.asvs_online == 4),
+        "{back:?}"
+    );
+    // The rest of the fleet went on while asv_1 was gone: coverage grew.
+    let down = between(asv_killed, asv_killed + 5.0);
+    assert!(
+        down.last().unwrap().coverage > down.first().unwrap().coverage,
+        "{down:?}"
+    );
+    // The restarted estimator started from what was published before it: its estimate is
+    // no worse than the one before the kill (the miopic map of an empty lake would be far
+    // worse), and it keeps improving.
+    let before = between(est_killed - 2.0, est_killed);
+    let after = between(est_killed + 5.0 + 3.0, coord_killed);
+    let (b, a) = (before.last().unwrap(), after.first().unwrap());
+    let empty = rows
+        .iter()
+        .map(|r| r.estimate_rmse)
+        .find(|e| e.is_finite())
+        .unwrap();
+    assert!(
+        a.estimate_rmse <= b.estimate_rmse + 0.1 * (empty - b.estimate_rmse),
+        "estimate RMSE {} before the estimator's restart, {} after (empty lake {empty})",
+        b.estimate_rmse,
+        a.estimate_rmse
+    );
+    // The restarted coordinator recovered coverage from the samples and snapshots.
+    let before = between(coord_killed - 2.0, coord_killed);
+    let after = between(coord_killed + 5.0 + 2.0, coord_killed + 14.0);
+    let (b, a) = (before.last().unwrap(), after.first().unwrap());
+    assert!(
+        a.coverage >= 0.95 * b.coverage,
+        "coverage {} before the coordinator's restart, {} after",
+        b.coverage,
+        a.coverage
+    );
+    assert!(after.iter().all(|r| r.asvs_online == 4), "{after:?}");
 }

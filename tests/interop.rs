@@ -14,7 +14,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use hetpatrol::launch::{run_in_process, LaunchPlan};
-use hetpatrol_grid::{Cell, GridMap, LatLon};
+use hetpatrol_grid::{Cell, LatLon};
 use hetpatrol_shell::{Discovery, NodeSetup, Shutdown};
 
 fn domain() -> Discovery {
@@ -125,28 +125,6 @@ fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
     );
 }
 
-/// A pond of about 200 m × 150 m near Lake Ypacaraí, a hexagon, as GeoJSON.
-fn pond_geojson() -> String {
-    let (lat0, lon0) = (-25.30, -57.35);
-    let (dlat, dlon) = (150.0 / 111_320.0, 200.0 / 100_640.0);
-    let ring: Vec<String> = [
-        (0.25, 0.0),
-        (0.75, 0.0),
-        (1.0, 0.5),
-        (0.75, 1.0),
-        (0.25, 1.0),
-        (0.0, 0.5),
-        (0.25, 0.0),
-    ]
-    .iter()
-    .map(|(x, y)| format!("[{}, {}]", lon0 + x * dlon, lat0 + y * dlat))
-    .collect();
-    format!(
-        r#"{{"type": "Polygon", "coordinates": [[{}]]}}"#,
-        ring.join(", ")
-    )
-}
-
 /// What the boat script reports.
 struct BoatLog {
     setpoints: Vec<LatLon>,
@@ -181,40 +159,20 @@ fn boat_log(out: &Output) -> BoatLog {
 fn real_boat_joins_a_wall_time_fleet(bridge: &str) {
     let Some(py) = ros_python() else { return };
     let d = domain();
-    let dir = crate::util::tmp_dir("pond");
-    let pond = dir.join("pond.geojson");
-    std::fs::write(&pond, pond_geojson()).unwrap();
-    let cell_m = 5.0;
-    let map = GridMap::from_geojson(&pond_geojson(), cell_m).unwrap();
-    let water = map.water_cells();
-    let starts: Vec<Cell> = [0.2, 0.4, 0.6, 0.8, 0.5]
-        .iter()
-        .map(|f| water[(f * water.len() as f64) as usize])
-        .collect();
-    let list = |cs: &[Cell]| {
-        let v: Vec<String> = cs
-            .iter()
-            .map(|c| format!("[{},{}]", c.row, c.col))
-            .collect();
-        format!("[{}]", v.join(","))
-    };
+    let (pond, starts) = crate::util::pond(&[0.2, 0.4, 0.6, 0.8, 0.5]);
     let seconds = 30.0;
-    let o: Vec<String> = [
-        format!("world_sim:map_file:={}", pond.display()),
-        format!("world_sim:cell_size_m:={cell_m}"),
-        format!("world_sim:asv_starts:={}", list(&starts[..4])),
-        format!("world_sim:drone_starts:={}", list(&starts[4..])),
-        "world_sim:external_vehicles:=[asv_3]".to_owned(),
-        "world_sim:asv_speed_mps:=2.0".to_owned(),
-        format!("world_sim:duration_s:={}", seconds + 8.0),
-        format!("/asv_3/asv:bridge:={bridge}"),
-        "use_sim_time:=false".to_owned(),
-        "lockstep:=false".to_owned(),
-        // The miopic estimate shows the boat's values exactly where it sampled.
-        "estimator:estimator:=miopic".to_owned(),
-    ]
-    .into_iter()
-    .collect();
+    let o: Vec<String> = crate::util::pond_params(&pond, &starts[..4], &starts[4..])
+        .into_iter()
+        .chain([
+            "world_sim:external_vehicles:=[asv_3]".to_owned(),
+            format!("world_sim:duration_s:={}", seconds + 8.0),
+            format!("/asv_3/asv:bridge:={bridge}"),
+            "use_sim_time:=false".to_owned(),
+            "lockstep:=false".to_owned(),
+            // The miopic estimate shows the boat's values exactly where it sampled.
+            "estimator:estimator:=miopic".to_owned(),
+        ])
+        .collect();
     let plan = LaunchPlan::load(None, &o).unwrap();
     assert!(!plan
         .roster

@@ -38,10 +38,10 @@ The QoS classes ([`QosClass`]):
 |---|---|---|---|---|
 | clock | best effort | volatile | keep last 1 | `/clock`, as rcl's own clock subscription |
 | map | reliable | transient local | keep last 1 | latched state: maps, grids, datum, metrics, ticks |
-| tf | reliable | transient local | keep last 1 | `/tf` |
-| sensor | reliable | transient local | keep last 64 | vehicle data; the publisher's QoS, which best-effort subscribers also match |
+| tf | reliable | transient local | keep last 100 | `/tf`: every state's poses must reach every listener |
+| sensor | reliable | transient local | keep last 1000 | vehicle data; the publisher's QoS, which best-effort subscribers also match; a node that starts late or restarts recovers the history |
 | sensor best effort | best effort | volatile | keep last 64 | subscriptions that must match best-effort publishers, such as MAVROS |
-| command | reliable | transient local | keep last 1 | goals and claims: only the newest matters, and a late joiner must still get it |
+| command | reliable | transient local | keep last 1 (readers 256) | goals and claims: only each sender's newest matters, and a late joiner must still get it |
 | event | reliable | volatile | keep last 16 | per-event notices: rewards |
 
 A subscriber stricter than its publisher never matches (REP-2003): map, tf and command
@@ -151,7 +151,7 @@ pub enum QosClass {
     /// `/tf`: reliable, transient local, keep last 100 (tf2's own depth: one message per
     /// state must reach every listener, and a listener may fall behind by a few).
     Tf,
-    /// Vehicle data: reliable, transient local, keep last 64 on the publisher; subscribers may
+    /// Vehicle data: reliable, transient local, keep last 1000 on the publisher; subscribers may
     /// be reliable or best effort.
     Sensor,
     /// Subscriptions that must match best-effort publishers such as MAVROS: best effort,
@@ -222,7 +222,8 @@ impl QosClass {
         match self {
             QosClass::Clock | QosClass::Map | QosClass::Command => 1,
             QosClass::Tf => 100,
-            QosClass::Sensor | QosClass::SensorBestEffort => 64,
+            QosClass::Sensor => 1000,
+            QosClass::SensorBestEffort => 64,
             QosClass::Event => 16,
         }
     }
@@ -715,8 +716,8 @@ mod tests {
             [
                 (QosClass::Clock, BestEffort, Volatile, 1),
                 (QosClass::Map, Reliable, TransientLocal, 1),
-                (QosClass::Tf, Reliable, TransientLocal, 1),
-                (QosClass::Sensor, Reliable, TransientLocal, 64),
+                (QosClass::Tf, Reliable, TransientLocal, 100),
+                (QosClass::Sensor, Reliable, TransientLocal, 1000),
                 (QosClass::SensorBestEffort, BestEffort, Volatile, 64),
                 (QosClass::Command, Reliable, TransientLocal, 1),
                 (QosClass::Event, Reliable, Volatile, 16),

@@ -62,3 +62,65 @@ pub fn stdout(o: &Output) -> String {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// A pond of about 200 m × 150 m near Lake Ypacaraí, a hexagon, as GeoJSON.
+fn pond_geojson() -> String {
+    let (lat0, lon0) = (-25.30, -57.35);
+    let (dlat, dlon) = (150.0 / 111_320.0, 200.0 / 100_640.0);
+    let ring: Vec<String> = [
+        (0.25, 0.0),
+        (0.75, 0.0),
+        (1.0, 0.5),
+        (0.75, 1.0),
+        (0.25, 1.0),
+        (0.0, 0.5),
+        (0.25, 0.0),
+    ]
+    .iter()
+    .map(|(x, y)| format!("[{}, {}]", lon0 + x * dlon, lat0 + y * dlat))
+    .collect();
+    format!(
+        r#"{{"type": "Polygon", "coordinates": [[{}]]}}"#,
+        ring.join(", ")
+    )
+}
+
+/// The pond written to a fresh directory, and water cells at the given fractions of its
+/// water cells (row-major order), for vehicle starts.
+pub fn pond(at: &[f64]) -> (PathBuf, Vec<hetpatrol_grid::Cell>) {
+    let dir = tmp_dir("pond");
+    let path = dir.join("pond.geojson");
+    std::fs::write(&path, pond_geojson()).expect("write the pond");
+    let map = GridMap::from_geojson(&pond_geojson(), POND_CELL_M).expect("the pond rasterises");
+    let water = map.water_cells();
+    let starts = at
+        .iter()
+        .map(|f| water[((f * water.len() as f64) as usize).min(water.len() - 1)])
+        .collect();
+    (path, starts)
+}
+
+/// Cell size on the pond, metres: small, so that a vehicle at 2 m/s crosses a cell in 2.5 s.
+pub const POND_CELL_M: f64 = 5.0;
+
+/// Overrides that put a fleet on the pond with these starts, vehicles at 2 m/s.
+pub fn pond_params(
+    path: &std::path::Path,
+    asvs: &[hetpatrol_grid::Cell],
+    drones: &[hetpatrol_grid::Cell],
+) -> Vec<String> {
+    let list = |cs: &[hetpatrol_grid::Cell]| {
+        let v: Vec<String> = cs
+            .iter()
+            .map(|c| format!("[{},{}]", c.row, c.col))
+            .collect();
+        format!("[{}]", v.join(","))
+    };
+    vec![
+        format!("world_sim:map_file:={}", path.display()),
+        format!("world_sim:cell_size_m:={POND_CELL_M}"),
+        format!("world_sim:asv_starts:={}", list(asvs)),
+        format!("world_sim:drone_starts:={}", list(drones)),
+        "world_sim:asv_speed_mps:=2.0".to_owned(),
+    ]
+}

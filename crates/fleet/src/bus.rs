@@ -9,7 +9,7 @@
 //! | world: poses (`/tf`) | coordinator, every planner |
 //! | world: water sample | estimator, coordinator |
 //! | world: raw capture | that drone's camera |
-//! | world: watermarks (`/lockstep/tick`) | estimator, coordinator |
+//! | world: watermarks (`/lockstep/tick`) | estimator, coordinator, every planner (its time) |
 //! | world: ground truth | coordinator |
 //! | camera: snapshot | estimator, coordinator |
 //! | estimator: estimate | coordinator, world, planners |
@@ -144,6 +144,7 @@ impl HeadlessBus {
         let (world, notes) = WorldNode::new(loaded.clone(), &wp, WorldConfig::default())?;
         let kin = wp.kinematics();
         let map = loaded.map.clone();
+        let horizon_s = kin.horizon_s(map.rows(), map.cols(), true);
         let asvs = (0..roster.asvs)
             .map(|k| {
                 AsvNode::new(
@@ -155,6 +156,7 @@ impl HeadlessBus {
                         lockstep: true,
                         seed,
                         kinematics: kin,
+                        horizon_s,
                     },
                 )
             })
@@ -170,12 +172,12 @@ impl HeadlessBus {
                         lockstep: true,
                         seed,
                         kinematics: kin,
+                        horizon_s,
                         side: wp.influence_side,
                     },
                 )
             })
             .collect();
-        let horizon_s = kin.max_action_s(map.rows(), map.cols());
         let obs = params.estimator.observations(&map)?;
         let estimator = EstimatorNode::new(
             map.clone(),
@@ -399,6 +401,12 @@ impl HeadlessBus {
                     .handle(EstimatorInput::Tick(&w), &mut self.est_out);
                 self.coordinator
                     .handle(CoordinatorInput::Tick(&w), &mut self.coord_out);
+                for a in &mut self.asvs {
+                    a.handle(AsvInput::Time(w.stamp), &mut self.asv_out);
+                }
+                for d in &mut self.drones {
+                    d.handle(DroneInput::Time(w.stamp), &mut self.drone_out);
+                }
             }
             WorldOutput::Truth(_) => {
                 let truth = self.world.truth();

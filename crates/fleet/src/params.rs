@@ -210,7 +210,7 @@ mod tests {
             ("influence_side:=8", "influence_side"),
             ("world_sim:asv_starts:=[]", "asv_starts"),
             ("estimator:influence_side:=7", "influence_side"),
-            ("drone_camera:noise:=fog", "fog"),
+            ("drone_camera:noise:=infrared", "infrared"),
             ("asv:planner:=greedy", "greedy"),
             ("world_sim:external_vehicles:=[asv_9]", "external_vehicles"),
             ("world_sim:asv_speed_mps:=0", "asv_speed_mps"),

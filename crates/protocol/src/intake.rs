@@ -12,6 +12,10 @@ use crate::{AgentId, Reject, RejectKind, Stamp, Watermarks};
 /// Messages ahead of a gap kept per agent before the gap is declared lost.
 pub const MAX_AHEAD: usize = 4096;
 
+/// Reports a node holds while it has no time reference yet (no tick, no clock), before their
+/// stamps can be checked; beyond this many, more are refused as `overflow`.
+pub const MAX_EARLY: usize = 4096;
+
 #[derive(Clone, Debug, Default)]
 struct Track {
     /// Sequences below `next` are all in, but for the `holes`.
@@ -73,7 +77,9 @@ impl Intake {
     pub fn admit(&mut self, agent: AgentId, sequence: u32, stamp: Stamp) -> Result<(), Reject> {
         let t = self.tracks.entry(agent).or_default();
         if sequence < t.next && t.fill(sequence) {
+            // Given up for, and here after all.
             t.newest = t.newest.max(stamp);
+            self.lost = self.lost.saturating_sub(1);
             return Ok(());
         }
         if sequence < t.next || t.ahead.contains(&sequence) {

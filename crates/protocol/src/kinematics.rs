@@ -13,6 +13,9 @@ use serde::{Deserialize, Serialize};
 /// finish in the same instant it started and repeat a stamp.
 pub const MIN_FLIGHT_CELLS: f64 = 1.0;
 
+/// How far a free-running node lets a stamp be ahead of its own clock, seconds.
+pub const FREE_RUNNING_HORIZON_S: f64 = 5.0;
+
 /// Vehicle speeds and the grid they move on.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Kinematics {
@@ -69,6 +72,17 @@ impl Kinematics {
     pub fn max_action_s(&self, rows: usize, cols: usize) -> f64 {
         let diagonal = ((rows * rows + cols * cols) as f64).sqrt();
         self.asv_move_s().max(self.flight_s(diagonal))
+    }
+
+    /// How far ahead of the newest known time a report may be stamped, seconds. In lockstep
+    /// the longest action plus a second of slack; free running, [`FREE_RUNNING_HORIZON_S`]
+    /// (clocks of real vehicles disagree, but not by more).
+    pub fn horizon_s(&self, rows: usize, cols: usize, lockstep: bool) -> f64 {
+        if lockstep {
+            self.max_action_s(rows, cols) + 1.0
+        } else {
+            FREE_RUNNING_HORIZON_S
+        }
     }
 
     /// Drone speed, m/s.

@@ -32,6 +32,7 @@
 
 mod agent;
 mod bridge;
+mod gate;
 mod helm;
 mod intake;
 mod kinematics;
@@ -42,9 +43,10 @@ mod stamp;
 
 pub use agent::{AgentId, AgentKind};
 pub use bridge::Bridge;
+pub use gate::PoseGate;
 pub use helm::Helm;
-pub use intake::{Intake, MAX_AHEAD};
-pub use kinematics::{Kinematics, MIN_FLIGHT_CELLS};
+pub use intake::{Intake, MAX_AHEAD, MAX_EARLY};
+pub use kinematics::{Kinematics, FREE_RUNNING_HORIZON_S, MIN_FLIGHT_CELLS};
 pub use reject::{Reject, RejectKind};
 pub use reports::{Claim, Goal, SampleReport, SnapshotReport, VehiclePose, Watermarks};
 pub use roster::Roster;

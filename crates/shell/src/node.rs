@@ -2,6 +2,8 @@
 A node: its setup from the command line, and the DDS entities it creates from the typed
 topics of `hetpatrol_msgs::topics`.
 */
+use std::time::{Duration, Instant};
+
 use hetpatrol_msgs::topics::{Scope, Topic};
 use hetpatrol_msgs::RosType;
 use hetpatrol_params::ParamsFile;
@@ -284,6 +286,55 @@ impl RosNode {
         })
     }
 
+    /// A subscription to the history of a sensor `topic`: reliable and transient local
+    /// whatever the mode, so it receives what each of our own publishers (the world, a bridge)
+    /// still holds, but never matches a volatile one. A free-running node that starts late or
+    /// restarts [`In::drain`]s it once to recover the data published before it, then drops it.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn history<T: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        topic: &Topic<T>,
+        agent: Option<&str>,
+    ) -> Result<In<T>, Error> {
+        let qos = qos::subscription(topic.qos, true);
+        self.subscription_with(topic, agent, qos)
+    }
+
+    /// Recovers the history of sensor `topic` of every vehicle of `agents` ([`RosNode::history`]):
+    /// subscribes to all of them, gives discovery `settle` to match the publishers, then
+    /// hands each message (or its decoding error) to `f` in the order each publisher sent
+    /// them. Returns how many messages came.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn recover_history<T: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        topic: &Topic<T>,
+        agents: &[hetpatrol_protocol::AgentId],
+        settle: Duration,
+        mut f: impl FnMut(hetpatrol_protocol::AgentId, Result<T, String>),
+    ) -> Result<usize, Error> {
+        let subs = agents
+            .iter()
+            .map(|a| Ok((*a, self.history(topic, Some(&a.to_string()))?)))
+            .collect::<Result<Vec<_>, Error>>()?;
+        std::thread::sleep(settle);
+        let mut n = 0;
+        for (a, sub) in &subs {
+            for m in sub.drain(
+                Duration::ZERO,
+                Duration::from_millis(100),
+                Duration::from_secs(5),
+            ) {
+                n += 1;
+                f(*a, m);
+            }
+        }
+        Ok(n)
+    }
+
     /// The underlying ros2-client node.
     pub fn inner(&mut self) -> &mut Node {
         &mut self.node
@@ -334,6 +385,39 @@ impl<T: DeserializeOwned + 'static> In<T> {
     /// The ros2-client subscription.
     pub fn inner(&self) -> &Subscription<T> {
         &self.subscription
+    }
+
+    /// Takes everything that arrives until the topic has been quiet for `quiet` (after at
+    /// least `settle`, time to match the publishers), or `limit` has passed. Messages that do
+    /// not decode are returned as errors, for the caller to count.
+    pub fn drain(
+        &self,
+        settle: Duration,
+        quiet: Duration,
+        limit: Duration,
+    ) -> Vec<Result<T, String>> {
+        let t0 = Instant::now();
+        let mut last = t0;
+        let mut got = Vec::new();
+        while t0.elapsed() < limit {
+            match self.subscription.take() {
+                Ok(Some((m, _))) => {
+                    got.push(Ok(m));
+                    last = Instant::now();
+                    continue;
+                }
+                Ok(None) => {}
+                Err(e) => {
+                    got.push(Err(e.to_string()));
+                    last = Instant::now();
+                }
+            }
+            if t0.elapsed() >= settle && last.elapsed() >= quiet {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        got
     }
 }
 

@@ -87,7 +87,7 @@ mod tests {
             }
         );
         let sensor = for_class(QosClass::Sensor);
-        assert_eq!(sensor.history, History::KeepLast { depth: 64 });
+        assert_eq!(sensor.history, History::KeepLast { depth: 1000 });
         assert_eq!(sensor.durability, DdsDurability::TransientLocal);
         assert_eq!(
             for_class(QosClass::SensorBestEffort).reliability,

@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 
 use hetpatrol_grid::{stream_seed, Cell, GridMap, Heading, LatLon, LoadedMap};
 use hetpatrol_protocol::{
-    AgentId, AgentKind, Claim, Goal, Helm, Kinematics, Reject, RejectKind, Roster, Stamp,
+    AgentId, AgentKind, Claim, Goal, Helm, Kinematics, PoseGate, Reject, RejectKind, Roster, Stamp,
     VehiclePose,
 };
 
@@ -36,6 +36,8 @@ pub struct AsvConfig {
     pub seed: u64,
     /// Vehicle speeds.
     pub kinematics: Kinematics,
+    /// How far ahead of the fleet's newest time a pose may be stamped, seconds.
+    pub horizon_s: f64,
 }
 
 /// What the node takes in.
@@ -58,6 +60,9 @@ pub enum AsvInput<'a> {
     Idleness(Stamp),
     /// The wall clock, seconds since the node started (heartbeat).
     Wall(f64),
+    /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
+    /// against it ([`PoseGate`]).
+    Time(Stamp),
 }
 
 /// What the node sends out.
@@ -100,6 +105,7 @@ pub struct AsvNode {
     params: AsvParams,
     planner: RandomNonRedundant,
     helm: Helm,
+    gate: PoseGate,
     others: BTreeMap<AgentId, Cell>,
     claims: BTreeMap<AgentId, Claim>,
     estimate: Option<Stamp>,
@@ -118,6 +124,7 @@ impl AsvNode {
         };
         AsvNode {
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
+            gate: PoseGate::new(cfg.horizon_s),
             loaded,
             roster,
             cfg,
@@ -136,6 +143,7 @@ impl AsvNode {
         self.planner
             .reset(stream_seed(seed, "asv", u64::from(self.cfg.agent.index)));
         self.helm.reset();
+        self.gate.reset();
         self.others.clear();
         self.claims.clear();
         self.estimate = None;
@@ -175,9 +183,24 @@ impl AsvNode {
     /// Handles one input.
     pub fn handle(&mut self, input: AsvInput<'_>, out: &mut Vec<AsvOutput>) {
         match input {
+            AsvInput::Time(now) => {
+                for poses in self.gate.time(now) {
+                    self.handle(AsvInput::Poses(&poses), out);
+                }
+            }
             AsvInput::Poses(poses) => {
+                let mut refused = Vec::new();
+                let poses = match self.gate.admit(poses, &mut refused) {
+                    Ok(Some(p)) => p,
+                    Ok(None) => return,
+                    Err(r) => {
+                        out.push(AsvOutput::Rejected(r));
+                        return;
+                    }
+                };
+                out.extend(refused.into_iter().map(AsvOutput::Rejected));
                 let mut own = None;
-                for p in poses {
+                for p in &poses {
                     if !self.roster.contains(p.agent) {
                         out.push(AsvOutput::Rejected(Reject::new(
                             RejectKind::UnknownAgent,
@@ -257,8 +280,9 @@ mod tests {
         }
     }
 
+    /// A planner that knows the fleet's time is 0.
     fn node(lockstep: bool) -> AsvNode {
-        AsvNode::new(
+        let mut n = AsvNode::new(
             loaded(),
             Roster::simulated(2, 1),
             AsvParams::default(),
@@ -271,8 +295,11 @@ mod tests {
                     asv_speed_mps: 2.0,
                     ..Kinematics::default()
                 },
+                horizon_s: 100.0,
             },
-        )
+        );
+        n.handle(AsvInput::Time(Stamp::ZERO), &mut Vec::new());
+        n
     }
 
     fn pose(a: AgentId, t: f64, r: i32, c: i32) -> VehiclePose {

@@ -16,7 +16,8 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
+use hetpatrol_msgs::hetpatrol_msgs::{GoalClaim, LockstepTick};
+use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind};
@@ -32,6 +33,8 @@ enum In {
     Tf(TFMessage),
     Claim(GoalClaim),
     Vehicle(VehicleMsg),
+    Tick(LockstepTick),
+    Clock(Clock),
 }
 
 /// The agent of a node's namespace token (`asv_3`), which must be of `kind`.
@@ -71,15 +74,20 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         .map_err(|e| Error::Setup(format!("{agent}: loading the map: {e}")))?;
     let georef = loaded.georef.clone();
     let bridge = params.bridge;
+    let lockstep = setup.lockstep();
+    let sim_time = setup.use_sim_time();
+    let kin = world.kinematics();
+    let horizon_s = kin.horizon_s(loaded.map.rows(), loaded.map.cols(), lockstep);
     let mut core = AsvNode::new(
         loaded,
         roster,
         params,
         AsvConfig {
             agent,
-            lockstep: setup.lockstep(),
+            lockstep,
             seed: world.seed,
-            kinematics: world.kinematics(),
+            kinematics: kin,
+            horizon_s,
         },
     );
     let mut node = setup.node()?;
@@ -89,9 +97,23 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let ins = VehicleIn::new(&mut node, agent, bridge)?;
     let tf = node.subscription(&topics::TF, None)?;
     let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
+    // The fleet's time, which poses are checked against: the world's ticks in lockstep,
+    // /clock with sim time, else the wall clock.
+    let tick = lockstep
+        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
+        .transpose()?;
+    let clock_sub = (sim_time && !lockstep)
+        .then(|| node.subscription(&topics::CLOCK, None))
+        .transpose()?;
     let mut inputs = Inputs::new();
     inputs.add(&tf, In::Tf);
     inputs.add(&claims, In::Claim);
+    if let Some(t) = &tick {
+        inputs.add(t, In::Tick);
+    }
+    if let Some(c) = &clock_sub {
+        inputs.add(c, In::Clock);
+    }
     ins.add_to(&mut inputs, In::Vehicle);
     let clock = WallClock::new();
     let mut out = Vec::new();
@@ -103,6 +125,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
             Incoming::Msg(In::Vehicle(VehicleMsg::Pose(_))) => ins.pose_topic(),
             Incoming::Msg(In::Vehicle(VehicleMsg::Fix(_))) => ins.fix_topic(),
+            Incoming::Msg(In::Tick(_)) => topics::LOCKSTEP_TICK.name,
             _ => "(clock)",
         };
         match item {
@@ -132,10 +155,20 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok((stamp, at)) => core.handle(AsvInput::Fix { stamp, at }, &mut out),
                 Err(r) => rejects.refuse(&name, ins.fix_topic(), &r),
             },
+            Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
+                Ok(w) => core.handle(AsvInput::Time(w.stamp), &mut out),
+                Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
+            },
+            Incoming::Msg(In::Clock(c)) => {
+                core.handle(AsvInput::Time(cv::stamp_of(c.clock)), &mut out)
+            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
             Incoming::Tick => {}
+        }
+        if !sim_time {
+            core.handle(AsvInput::Time(clock.now()), &mut out);
         }
         core.handle(AsvInput::Wall(clock.secs()), &mut out);
         for o in out.drain(..) {

@@ -21,7 +21,7 @@ use std::sync::Arc;
 use hetpatrol_grid::{score, Cell, GridMap, NoiseKind, VisitedMask};
 use hetpatrol_protocol::{
     AgentId, AgentKind, Claim, Intake, Reject, RejectKind, Roster, SampleReport, SnapshotReport,
-    Stamp, VehiclePose, Watermarks,
+    Stamp, VehiclePose, Watermarks, MAX_EARLY,
 };
 
 use crate::{Acted, Idleness, IdlenessRates, Rewards};
@@ -133,6 +133,14 @@ pub enum CoordinatorOutput {
     Rejected(Reject),
 }
 
+/// A report waiting for a time reference to check its stamp against.
+#[derive(Debug)]
+enum Held {
+    Pose(VehiclePose),
+    Sample(SampleReport),
+    Snapshot(SnapshotReport),
+}
+
 /// The coordinator's handler.
 #[derive(Debug)]
 pub struct CoordinatorNode {
@@ -160,6 +168,8 @@ pub struct CoordinatorNode {
     truth: Option<Vec<f32>>,
     events: u64,
     newest: Option<Stamp>,
+    /// Reports that came before any time reference, held until one comes.
+    early: Vec<Held>,
     start: Option<Stamp>,
     last_time: Option<Stamp>,
     last_publish: Option<Stamp>,
@@ -200,6 +210,7 @@ impl CoordinatorNode {
             truth: None,
             events: 0,
             newest: None,
+            early: Vec::new(),
             start: None,
             last_time: None,
             last_publish: None,
@@ -251,6 +262,7 @@ impl CoordinatorNode {
         self.held = None;
         self.events = 0;
         self.newest = None;
+        self.early.clear();
         self.start = None;
         self.last_time = None;
         self.last_publish = None;
@@ -305,6 +317,7 @@ impl CoordinatorNode {
             CoordinatorInput::Snapshot(s) => self.snapshot(s, out),
             CoordinatorInput::Tick(w) => {
                 self.tick(w);
+                self.release(out);
                 Ok(())
             }
             CoordinatorInput::Estimate { stamp, mean } => self.estimate(stamp, mean, out),
@@ -342,6 +355,7 @@ impl CoordinatorNode {
             }
             CoordinatorInput::Time(now) => {
                 self.time(now, out);
+                self.release(out);
                 Ok(())
             }
         };
@@ -382,6 +396,33 @@ impl CoordinatorNode {
         Ok(())
     }
 
+    /// Holds a report until there is a time to check its stamp against: a bogus stamp far
+    /// in the future must not get in before any real one could be compared with it.
+    fn hold(&mut self, h: Held) -> Result<(), Reject> {
+        if self.early.len() >= MAX_EARLY {
+            return Err(Reject::new(
+                RejectKind::Overflow,
+                format!("{MAX_EARLY} reports already wait for the first tick or clock"),
+            ));
+        }
+        self.early.push(h);
+        Ok(())
+    }
+
+    /// Takes in the held reports, now that there is a time reference.
+    fn release(&mut self, out: &mut Vec<CoordinatorOutput>) {
+        for h in std::mem::take(&mut self.early) {
+            let r = match &h {
+                Held::Pose(p) => self.pose(p, out),
+                Held::Sample(s) => self.sample(s),
+                Held::Snapshot(s) => self.snapshot(s, out),
+            };
+            if let Err(r) = r {
+                out.push(CoordinatorOutput::Rejected(r));
+            }
+        }
+    }
+
     fn rejoin(&mut self, a: AgentId, out: &mut Vec<CoordinatorOutput>) {
         if self.lost.remove(&a) {
             out.push(CoordinatorOutput::Rejoined(a));
@@ -396,6 +437,9 @@ impl CoordinatorNode {
             ));
         }
         self.cell_ok("pose", p.agent, p.cell)?;
+        if self.newest.is_none() {
+            return self.hold(Held::Pose(*p));
+        }
         self.check_stamp(p.stamp)?;
         if self
             .positions
@@ -432,6 +476,9 @@ impl CoordinatorNode {
     fn sample(&mut self, s: &SampleReport) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
+        if self.newest.is_none() {
+            return self.hold(Held::Sample(*s));
+        }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_sample(&self.map, s.sample.cell);
@@ -448,6 +495,9 @@ impl CoordinatorNode {
     ) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.cfg.camera, self.cfg.camera_side)?;
+        if self.newest.is_none() {
+            return self.hold(Held::Snapshot(s.clone()));
+        }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_snapshot(&self.map, s.patch.centre);
@@ -779,7 +829,7 @@ mod tests {
                 publish_period_s: 1.0,
                 horizon_s: 1000.0,
                 camera: NoiseKind::NoNoise,
-                camera_side: 9,
+                camera_side: 3,
             },
         )
     }
@@ -954,6 +1004,7 @@ mod tests {
         let mut n = node(false);
         let mut out = Vec::new();
         let a1 = AgentId::asv(1);
+        n.handle(CoordinatorInput::Time(Stamp::ZERO), &mut out);
         n.handle(CoordinatorInput::Wall(1.0), &mut out);
         n.handle(CoordinatorInput::Poses(&[pose(a1, 1.0, 3, 3)]), &mut out);
         n.handle(CoordinatorInput::Wall(5.5), &mut out);

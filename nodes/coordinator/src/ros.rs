@@ -17,7 +17,7 @@
 //!
 //! Estimate errors in the metrics are filled in while a ground truth is known (simulation),
 //! NaN otherwise.
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::ops::ControlFlow;
 use std::time::Duration;
 
@@ -30,7 +30,7 @@ use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::std_msgs::{Float32MultiArray, Header, FRAME_MAP};
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, Stamp, VehiclePose};
+use hetpatrol_protocol::{AgentId, AgentKind, Reject, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, WallClock};
 use hetpatrol_world::WorldParams;
@@ -85,6 +85,9 @@ pub fn metrics_msg(m: &MetricsReport) -> FleetMetrics {
     }
 }
 
+/// How long a free-running coordinator gives discovery before it takes in the history.
+const HISTORY_SETTLE: Duration = Duration::from_millis(700);
+
 /// Runs the coordinator until shutdown; returns it as it ended.
 ///
 /// # Errors
@@ -118,7 +121,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             rates: params.wall_rates(&map, &kin, roster.drones as usize),
             publish_period_s: params.idleness_period_s,
             horizon_s: if lockstep {
-                kin.max_action_s(map.rows(), map.cols()) + 1.0
+                kin.horizon_s(map.rows(), map.cols(), true)
             } else {
                 5.0 + params.idleness_period_s
             },
@@ -160,6 +163,48 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let clock_sub = (sim_time && !lockstep)
         .then(|| node.subscription(&topics::CLOCK, None))
         .transpose()?;
+    // What came in from the history: the live subscription delivers the same messages again
+    // when they were published while the history was being taken, and those repeats are
+    // no one's fault.
+    let mut recovered: BTreeSet<(AgentId, u32)> = BTreeSet::new();
+    if !lockstep {
+        // A late start or a restart: take in what our own publishers still hold (the poses
+        // on /tf come back by themselves: that topic is transient local).
+        let asvs: Vec<AgentId> = samples.iter().map(|(a, _)| *a).collect();
+        let drones: Vec<AgentId> = snapshots.iter().map(|(a, _)| *a).collect();
+        let mut out = Vec::new();
+        let mut n =
+            node.recover_history(&topics::WATER_SAMPLE, &asvs, HISTORY_SETTLE, |a, m| match m
+                .map_err(|e| Reject::new(RejectKind::Undecodable, e))
+                .and_then(|m| cv::sample_from_msg(&georef, &m, a, |_| None))
+            {
+                Ok(s) => {
+                    recovered.insert((s.agent, s.sequence));
+                    core.handle(CoordinatorInput::Sample(&s), &mut out);
+                }
+                Err(r) => rejects.refuse(&name, &format!("/{a}/{}", topics::WATER_SAMPLE.name), &r),
+            })?;
+        n += node.recover_history(&topics::SNAPSHOT, &drones, Duration::ZERO, |a, m| {
+            match m
+                .map_err(|e| Reject::new(RejectKind::Undecodable, e))
+                .and_then(|m| cv::snapshot_from_msg(&map, &m, a))
+            {
+                Ok(s) => {
+                    recovered.insert((s.agent, s.sequence));
+                    core.handle(CoordinatorInput::Snapshot(&s), &mut out);
+                }
+                Err(r) => rejects.refuse(&name, &format!("/{a}/{}", topics::SNAPSHOT.name), &r),
+            }
+        })?;
+        for o in out {
+            if let CoordinatorOutput::Rejected(r) = o {
+                rejects.refuse(&name, "(history)", &r);
+            }
+        }
+        if n > 0 {
+            tracing::info!(node = %name, messages = n, "recovered the data published before this start");
+        }
+    }
     let mut inputs = Inputs::new();
     inputs.add(&tf, In::Tf);
     for (a, s) in &samples {
@@ -191,6 +236,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let mut out = Vec::new();
     tracing::info!(node = %name, lockstep, asvs = roster.asvs, drones = roster.drones, "coordinator ready");
     inputs.run(&setup.shutdown, |item| {
+        let mut key: Option<(AgentId, u32)> = None;
         // Which topic a refusal by the core is about.
         let from = match &item {
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
@@ -218,12 +264,18 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             }
             Incoming::Msg(In::Sample(a, m)) => {
                 match cv::sample_from_msg(&georef, &m, a, |v| poses.get(&v).copied()) {
-                    Ok(s) => core.handle(CoordinatorInput::Sample(&s), &mut out),
+                    Ok(s) => {
+                        key = Some((s.agent, s.sequence));
+                        core.handle(CoordinatorInput::Sample(&s), &mut out);
+                    }
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
             }
             Incoming::Msg(In::Snapshot(a, m)) => match cv::snapshot_from_msg(&map, &m, a) {
-                Ok(s) => core.handle(CoordinatorInput::Snapshot(&s), &mut out),
+                Ok(s) => {
+                    key = Some((s.agent, s.sequence));
+                    core.handle(CoordinatorInput::Snapshot(&s), &mut out);
+                }
                 Err(r) => rejects.refuse(&name, from, &r),
             },
             Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
@@ -289,6 +341,9 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                     tracing::warn!(node = %name, "{a} is silent: no longer counted")
                 }
                 CoordinatorOutput::Rejoined(a) => tracing::info!(node = %name, "{a} is back"),
+                CoordinatorOutput::Rejected(r)
+                    if r.kind == RejectKind::Duplicate
+                        && key.is_some_and(|k| recovered.remove(&k)) => {}
                 CoordinatorOutput::Rejected(r) => rejects.refuse(&name, from, &r),
             }
         }

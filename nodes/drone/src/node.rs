@@ -7,8 +7,8 @@
 //! time is up) and picks the next photo position.
 use hetpatrol_grid::{stream_seed, Cell, LatLon, LoadedMap, NoiseKind, Patch};
 use hetpatrol_protocol::{
-    AgentId, Claim, Goal, Helm, Kinematics, Reject, RejectKind, Roster, SnapshotReport, Stamp,
-    VehiclePose,
+    AgentId, Claim, Goal, Helm, Kinematics, PoseGate, Reject, RejectKind, Roster, SnapshotReport,
+    Stamp, VehiclePose,
 };
 
 use crate::{DroneCamera, DroneParams, RandomDronePlanner};
@@ -24,6 +24,8 @@ pub struct DroneConfig {
     pub seed: u64,
     /// Vehicle speeds.
     pub kinematics: Kinematics,
+    /// How far ahead of the fleet's newest time a pose may be stamped, seconds.
+    pub horizon_s: f64,
     /// The camera square's side, cells.
     pub side: usize,
 }
@@ -46,6 +48,9 @@ pub enum DroneInput<'a> {
     Claim(&'a Claim),
     /// The wall clock, seconds since the node started (heartbeat).
     Wall(f64),
+    /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
+    /// against it ([`PoseGate`]).
+    Time(Stamp),
 }
 
 /// What the node sends out.
@@ -72,6 +77,7 @@ pub struct DroneNode {
     camera: DroneCamera,
     planner: RandomDronePlanner,
     helm: Helm,
+    gate: PoseGate,
     scratch: Patch,
 }
 
@@ -92,6 +98,7 @@ impl DroneNode {
         };
         DroneNode {
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
+            gate: PoseGate::new(cfg.horizon_s),
             camera: DroneCamera::new(params.filter()),
             scratch: Patch {
                 centre: Cell::default(),
@@ -112,6 +119,7 @@ impl DroneNode {
         self.planner
             .reset(stream_seed(seed, "drone", u64::from(self.cfg.agent.index)));
         self.helm.reset();
+        self.gate.reset();
     }
 
     /// The drone.
@@ -132,12 +140,27 @@ impl DroneNode {
     /// Handles one input.
     pub fn handle(&mut self, input: DroneInput<'_>, out: &mut Vec<DroneOutput>) {
         match input {
+            DroneInput::Time(now) => {
+                for poses in self.gate.time(now) {
+                    self.handle(DroneInput::Poses(&poses), out);
+                }
+            }
             DroneInput::Capture(c) => match self.filter(c) {
                 Ok(s) => out.push(DroneOutput::Snapshot(s)),
                 Err(r) => out.push(DroneOutput::Rejected(r)),
             },
             DroneInput::Poses(poses) => {
-                for p in poses {
+                let mut refused = Vec::new();
+                let poses = match self.gate.admit(poses, &mut refused) {
+                    Ok(Some(p)) => p,
+                    Ok(None) => return,
+                    Err(r) => {
+                        out.push(DroneOutput::Rejected(r));
+                        return;
+                    }
+                };
+                out.extend(refused.into_iter().map(DroneOutput::Rejected));
+                for p in &poses {
                     if p.agent != self.cfg.agent {
                         continue;
                     }
@@ -260,7 +283,7 @@ mod tests {
             noise,
             ..DroneParams::default()
         };
-        DroneNode::new(
+        let mut n = DroneNode::new(
             loaded,
             Roster::simulated(1, 1),
             &params,
@@ -269,9 +292,12 @@ mod tests {
                 lockstep: true,
                 seed: 1,
                 kinematics: Kinematics::default(),
+                horizon_s: 1e6,
                 side: 3,
             },
-        )
+        );
+        n.handle(DroneInput::Time(Stamp::ZERO), &mut Vec::new());
+        n
     }
 
     #[test]

@@ -14,7 +14,8 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use hetpatrol_msgs::hetpatrol_msgs::DroneSnapshot;
+use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, LockstepTick};
+use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::AgentKind;
@@ -30,6 +31,8 @@ enum In {
     Capture(DroneSnapshot),
     Tf(TFMessage),
     Vehicle(VehicleMsg),
+    Tick(LockstepTick),
+    Clock(Clock),
 }
 
 /// Runs drone node `k` (from its namespace) until shutdown.
@@ -62,15 +65,20 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let georef = loaded.georef.clone();
     let map = loaded.map.clone();
     let bridge = params.bridge;
+    let lockstep = setup.lockstep();
+    let sim_time = setup.use_sim_time();
+    let kin = world.kinematics();
+    let horizon_s = kin.horizon_s(map.rows(), map.cols(), lockstep);
     let mut core = DroneNode::new(
         loaded,
         roster,
         &params,
         DroneConfig {
             agent,
-            lockstep: setup.lockstep(),
+            lockstep,
             seed: world.seed,
-            kinematics: world.kinematics(),
+            kinematics: kin,
+            horizon_s,
             side: world.influence_side,
         },
     );
@@ -83,9 +91,22 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let ins = VehicleIn::new(&mut node, agent, bridge)?;
     let captures = node.subscription(&topics::CAPTURE, Some(&id))?;
     let tf = node.subscription(&topics::TF, None)?;
+    // The fleet's time, which poses are checked against (see the ASV node).
+    let tick = lockstep
+        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
+        .transpose()?;
+    let clock_sub = (sim_time && !lockstep)
+        .then(|| node.subscription(&topics::CLOCK, None))
+        .transpose()?;
     let mut inputs = Inputs::new();
     inputs.add(&captures, In::Capture);
     inputs.add(&tf, In::Tf);
+    if let Some(t) = &tick {
+        inputs.add(t, In::Tick);
+    }
+    if let Some(c) = &clock_sub {
+        inputs.add(c, In::Clock);
+    }
     ins.add_to(&mut inputs, In::Vehicle);
     let clock = WallClock::new();
     let mut out = Vec::new();
@@ -118,10 +139,20 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok((stamp, at)) => core.handle(DroneInput::Fix { stamp, at }, &mut out),
                 Err(r) => rejects.refuse(&name, ins.fix_topic(), &r),
             },
+            Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
+                Ok(w) => core.handle(DroneInput::Time(w.stamp), &mut out),
+                Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
+            },
+            Incoming::Msg(In::Clock(c)) => {
+                core.handle(DroneInput::Time(cv::stamp_of(c.clock)), &mut out)
+            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
             Incoming::Tick => {}
+        }
+        if !sim_time {
+            core.handle(DroneInput::Time(clock.now()), &mut out);
         }
         core.handle(DroneInput::Wall(clock.secs()), &mut out);
         for o in out.drain(..) {

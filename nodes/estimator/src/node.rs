@@ -20,6 +20,7 @@ use std::sync::Arc;
 use hetpatrol_grid::{GridMap, NoiseFilter};
 use hetpatrol_protocol::{
     AgentKind, Intake, Reject, RejectKind, Roster, SampleReport, SnapshotReport, Stamp, Watermarks,
+    MAX_EARLY,
 };
 
 use crate::{Estimate, Estimator, Measurement, Observations};
@@ -60,6 +61,12 @@ pub enum EstimatorOutput {
     Notice(String),
 }
 
+/// A report waiting for a time reference to check its stamp against.
+enum Held {
+    Sample(SampleReport),
+    Snapshot(SnapshotReport),
+}
+
 /// The estimator's handler.
 pub struct EstimatorNode {
     map: Arc<GridMap>,
@@ -74,6 +81,8 @@ pub struct EstimatorNode {
     pending: Option<Watermarks>,
     seen_tick: bool,
     newest: Option<Stamp>,
+    /// Reports that came before any time reference, held until one comes.
+    early: Vec<Held>,
     last_estimate: Option<Stamp>,
     dirty: bool,
     errors: u64,
@@ -119,6 +128,7 @@ impl EstimatorNode {
             pending: None,
             seen_tick: false,
             newest: None,
+            early: Vec::new(),
             last_estimate: None,
             dirty: true,
             errors: 0,
@@ -159,6 +169,7 @@ impl EstimatorNode {
         self.pending = None;
         self.seen_tick = false;
         self.newest = None;
+        self.early.clear();
         self.last_estimate = None;
         self.dirty = true;
         self.estimate.mean.fill(0.0);
@@ -199,10 +210,12 @@ impl EstimatorNode {
             EstimatorInput::Snapshot(s) => self.snapshot(s),
             EstimatorInput::Tick(w) => {
                 self.tick(w);
+                self.release(out);
                 Ok(())
             }
             EstimatorInput::Time(now) => {
                 self.newest = Some(self.newest.map_or(now, |n| n.max(now)));
+                self.release(out);
                 if !self.cfg.lockstep {
                     let due = self.due_at().is_some_and(|d| now >= d);
                     if due {
@@ -233,9 +246,38 @@ impl EstimatorNode {
         }
     }
 
+    /// Holds a report until there is a time to check its stamp against: a bogus stamp far
+    /// in the future must not get in before any real one could be compared with it.
+    fn hold(&mut self, h: Held) -> Result<(), Reject> {
+        if self.early.len() >= MAX_EARLY {
+            return Err(Reject::new(
+                RejectKind::Overflow,
+                format!("{MAX_EARLY} reports already wait for the first tick or clock"),
+            ));
+        }
+        self.early.push(h);
+        Ok(())
+    }
+
+    /// Takes in the held reports, now that there is a time reference.
+    fn release(&mut self, out: &mut Vec<EstimatorOutput>) {
+        for h in std::mem::take(&mut self.early) {
+            let r = match &h {
+                Held::Sample(s) => self.sample(s),
+                Held::Snapshot(s) => self.snapshot(s),
+            };
+            if let Err(r) = r {
+                out.push(EstimatorOutput::Rejected(r));
+            }
+        }
+    }
+
     fn sample(&mut self, s: &SampleReport) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
+        if self.newest.is_none() {
+            return self.hold(Held::Sample(*s));
+        }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs.ingest_sample(&self.map, s);
@@ -246,6 +288,9 @@ impl EstimatorNode {
     fn snapshot(&mut self, s: &SnapshotReport) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.camera.kind(), self.side)?;
+        if self.newest.is_none() {
+            return self.hold(Held::Snapshot(s.clone()));
+        }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs
@@ -539,6 +584,8 @@ mod tests {
         // A fish-eye fleet: a snapshot labelled fisheye has only its sharp centre exact.
         let mut n = node(false, NoiseFilter::FishEye { inner: 1 });
         let mut out = Vec::new();
+        n.handle(EstimatorInput::Time(Stamp::ZERO), &mut out);
+        out.clear();
         let mut p = snapshot(0, 1.0, 1, 1, 0.5);
         p.filter = NoiseKind::FishEye;
         n.handle(EstimatorInput::Snapshot(&p), &mut out);

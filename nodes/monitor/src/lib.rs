@@ -164,14 +164,17 @@ pub fn progress(m: &MetricsReport) -> String {
     )
 }
 
-/// The metrics as CSV text, one row per report.
+/// The metrics as CSV text, one row per report. `stamp_s` is the report's stamp: sim seconds,
+/// or with wall time the Unix time, the same for every node of the fleet (`sim_time_s` counts
+/// from the coordinator's start and restarts with it).
 pub fn csv(rows: &[MetricsReport]) -> String {
     let mut s = String::from(
-        "event_index,sim_time_s,coverage,mean_asv_idleness,mean_total_idleness,weighted_idleness,estimate_mse,estimate_rmse,estimate_w_rmse,asvs_online,drones_online\n",
+        "stamp_s,event_index,sim_time_s,coverage,mean_asv_idleness,mean_total_idleness,weighted_idleness,estimate_mse,estimate_rmse,estimate_w_rmse,asvs_online,drones_online\n",
     );
     for m in rows {
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{:.3},{},{},{},{},{},{},{},{},{},{},{}\n",
+            m.stamp.as_secs_f64(),
             m.event_index,
             m.sim_time_s,
             m.coverage,
