@@ -4,6 +4,7 @@
 //! |---|---|---|---|
 //! | in | `/tf` | `tf2_msgs/TFMessage`: every vehicle's pose (its own, with `bridge: sim`) | tf |
 //! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim`: the other planners' goals | command |
+//! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
 //! | in | `pose`, `fix` (`bridge: ros`) | `geometry_msgs/PoseStamped`, `sensor_msgs/NavSatFix` | sensor, best effort |
 //! | in | `mavros/global_position/global` (`bridge: mavros`) | `sensor_msgs/NavSatFix` | sensor best effort |
 //! | out | `goal`, `goal/fix` | `geometry_msgs/PoseStamped` (map), `sensor_msgs/NavSatFix` | command |

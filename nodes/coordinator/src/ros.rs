@@ -313,10 +313,11 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             match o {
                 CoordinatorOutput::Idleness(stamp) => {
                     let idl = core.idleness();
+                    // The stamped total first: the world waits for it.
+                    total_image.publish(cv::field_image(&map, idl.total(), stamp));
+                    asv_image.publish(cv::field_image(&map, idl.asv(), stamp));
                     asv_array.publish(cv::grid_array(&map, idl.asv()));
                     total_array.publish(cv::grid_array(&map, idl.total()));
-                    asv_image.publish(cv::field_image(&map, idl.asv(), stamp));
-                    total_image.publish(cv::field_image(&map, idl.total(), stamp));
                     metrics.publish(metrics_msg(&core.metrics()));
                 }
                 CoordinatorOutput::Reward {

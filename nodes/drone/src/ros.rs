@@ -6,6 +6,7 @@
 //! | in | `capture` (`/drone_k/capture`) | `hetpatrol_msgs/DroneSnapshot` (raw) | sensor |
 //! | in | `/tf` | `tf2_msgs/TFMessage`: the drone's pose (with `bridge: sim`) | tf |
 //! | in | `pose`, `fix`, `mavros/global_position/global` | a bridged drone's pose (see [`hetpatrol_shell::VehicleIn`]) | sensor |
+//! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
 //! | out | `snapshot` (`/drone_k/snapshot`) | `hetpatrol_msgs/DroneSnapshot` (filtered, canonical filter name) | sensor |
 //! | out | `goal`, `goal/fix`, `/fleet/claims` | the next photo position | command |
 //!

@@ -245,12 +245,13 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             match o {
                 EstimatorOutput::Estimate(stamp) => {
                     let e = core.estimate();
+                    // The stamped image first: the world and the coordinator wait for it.
+                    image.publish(cv::field_image(&map, &e.mean, stamp));
+                    array.publish(cv::grid_array(&map, &e.mean));
                     if let Some(s) = &e.std {
                         stddev.publish(cv::grid_array(&map, s));
                     }
-                    array.publish(cv::grid_array(&map, &e.mean));
                     grid.publish(cv::field_grid(&map, &georef, &e.mean, stamp));
-                    image.publish(cv::field_image(&map, &e.mean, stamp));
                 }
                 EstimatorOutput::Rejected(r)
                     if r.kind == RejectKind::Duplicate

@@ -11,7 +11,6 @@ use std::time::Duration;
 
 use hetpatrol_coordinator::MetricsReport;
 use hetpatrol_msgs::hetpatrol_msgs::FleetMetrics;
-use hetpatrol_msgs::std_msgs::Float32MultiArray;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_shell::convert as cv;
@@ -22,7 +21,6 @@ use crate::{MonitorInput, MonitorNode};
 
 enum In {
     Metrics(FleetMetrics),
-    Grid(u8, Float32MultiArray),
     Tf(TFMessage),
 }
 
@@ -65,34 +63,48 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     let total = node.subscription(&topics::TOTAL_IDLENESS, None)?;
     let truth = node.subscription(&topics::GROUND_TRUTH, None)?;
     let tf = node.subscription(&topics::TF, None)?;
+    // The maps are latched and only the latest is drawn: they are read when the progress
+    // timer fires and at the end, not on every update, which would cost the fleet a
+    // deserialisation of every map of every state.
+    let grids = [&estimate, &asv, &total, &truth];
+    let read_grids = |core: &mut MonitorNode| {
+        for (k, sub) in grids.iter().enumerate() {
+            let mut latest = None;
+            while let Ok(Some((g, _))) = sub.inner().take() {
+                latest = Some(g);
+            }
+            let Some(g) = latest else { continue };
+            match cv::field_from_array(&map, &g) {
+                Ok(f) => {
+                    core.handle(match k {
+                        0 => MonitorInput::Estimate(&f),
+                        1 => MonitorInput::AsvIdleness(&f),
+                        2 => MonitorInput::TotalIdleness(&f),
+                        _ => MonitorInput::Truth(&f),
+                    });
+                }
+                Err(r) => rejects.refuse(&name, sub.topic(), &r),
+            }
+        }
+    };
     let mut inputs = Inputs::new();
     inputs.add(&metrics, In::Metrics);
-    inputs.add(&estimate, |m| In::Grid(0, m));
-    inputs.add(&asv, |m| In::Grid(1, m));
-    inputs.add(&total, |m| In::Grid(2, m));
-    inputs.add(&truth, |m| In::Grid(3, m));
     inputs.add(&tf, In::Tf);
     let clock = WallClock::new();
+    let mut last_read = f64::NEG_INFINITY;
     inputs.run(&setup.shutdown, |item| {
         let mut core = match seen.lock() {
             Ok(c) => c,
             Err(p) => p.into_inner(),
         };
-        core.handle(MonitorInput::Wall(clock.secs()));
+        let now = clock.secs();
+        core.handle(MonitorInput::Wall(now));
+        if now - last_read >= GRID_PERIOD_S {
+            last_read = now;
+            read_grids(&mut core);
+        }
         let line = match item {
             Incoming::Msg(In::Metrics(m)) => core.handle(MonitorInput::Metrics(&report_of(&m))),
-            Incoming::Msg(In::Grid(k, g)) => match cv::field_from_array(&map, &g) {
-                Ok(f) => core.handle(match k {
-                    0 => MonitorInput::Estimate(&f),
-                    1 => MonitorInput::AsvIdleness(&f),
-                    2 => MonitorInput::TotalIdleness(&f),
-                    _ => MonitorInput::Truth(&f),
-                }),
-                Err(r) => {
-                    rejects.refuse(&name, "(grid)", &r);
-                    None
-                }
-            },
             Incoming::Msg(In::Tf(m)) => {
                 core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0))
             }
@@ -107,5 +119,13 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         }
         ControlFlow::Continue(Duration::from_millis(100))
     });
+    let mut core = match seen.lock() {
+        Ok(c) => c,
+        Err(p) => p.into_inner(),
+    };
+    read_grids(&mut core);
     Ok(())
 }
+
+/// How often the monitor reads the latest maps, seconds.
+const GRID_PERIOD_S: f64 = 0.5;

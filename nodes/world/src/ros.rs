@@ -147,6 +147,9 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
                    out: &mut Vec<WorldOutput>,
                    finished: &mut bool,
                    from: &str| {
+        // Each vehicle's own pose and fix go out last: the fleet waits on /tf, the samples
+        // and the tick, nobody on these.
+        let mut own_topics = Vec::new();
         for o in out.drain(..) {
             match o {
                 WorldOutput::Map => {
@@ -163,12 +166,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
                 }
                 WorldOutput::Poses { poses, .. } => {
                     tf_pub.publish(cv::tf_msg(&poses));
-                    for p in &poses {
-                        if let Some(v) = vehicles.get(&p.agent) {
-                            v.pose.publish(cv::pose_msg(p));
-                            v.fix.publish(cv::fix_msg(core.georef(), p));
-                        }
-                    }
+                    own_topics.extend(poses);
                 }
                 WorldOutput::Sample(s) => {
                     if let Some(p) = vehicles.get(&s.agent).and_then(|v| v.sample.as_ref()) {
@@ -193,6 +191,12 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
                     tracing::info!(events = core.world().events(), stamp = %s, "world run complete");
                     *finished = true;
                 }
+            }
+        }
+        for p in &own_topics {
+            if let Some(v) = vehicles.get(&p.agent) {
+                v.pose.publish(cv::pose_msg(p));
+                v.fix.publish(cv::fix_msg(core.georef(), p));
             }
         }
     };
