@@ -8,12 +8,68 @@
 //! in order once it does.
 use crate::{Reject, RejectKind, Stamp, VehiclePose, MAX_EARLY};
 
+/// Checks that `stamp` is at most `horizon_s` ahead of `newest`, the newest time the node
+/// knows.
+///
+/// # Errors
+/// [`RejectKind::Future`] naming both.
+pub fn check_ahead(stamp: Stamp, newest: Stamp, horizon_s: f64) -> Result<(), Reject> {
+    if stamp.secs_since(newest) > horizon_s {
+        Err(Reject::new(
+            RejectKind::Future,
+            format!("stamp {stamp} is more than {horizon_s} s ahead of {newest}"),
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// Reports a node holds while it has no time reference yet, in arrival order, at most
+/// [`MAX_EARLY`].
+#[derive(Clone, Debug)]
+pub struct Early<T> {
+    held: Vec<T>,
+}
+
+impl<T> Default for Early<T> {
+    fn default() -> Self {
+        Early { held: Vec::new() }
+    }
+}
+
+impl<T> Early<T> {
+    /// Holds `report`.
+    ///
+    /// # Errors
+    /// [`RejectKind::Overflow`] when [`MAX_EARLY`] are already held.
+    pub fn hold(&mut self, report: T) -> Result<(), Reject> {
+        if self.held.len() >= MAX_EARLY {
+            return Err(Reject::new(
+                RejectKind::Overflow,
+                format!("{MAX_EARLY} reports already wait for the fleet's time"),
+            ));
+        }
+        self.held.push(report);
+        Ok(())
+    }
+
+    /// Everything held, in arrival order; nothing is held after.
+    pub fn take(&mut self) -> Vec<T> {
+        std::mem::take(&mut self.held)
+    }
+
+    /// Drops everything held.
+    pub fn clear(&mut self) {
+        self.held.clear();
+    }
+}
+
 /// Poses checked against the fleet's time.
 #[derive(Clone, Debug)]
 pub struct PoseGate {
     horizon_s: f64,
     now: Option<Stamp>,
-    held: Vec<Vec<VehiclePose>>,
+    held: Early<Vec<VehiclePose>>,
 }
 
 impl PoseGate {
@@ -22,7 +78,7 @@ impl PoseGate {
         PoseGate {
             horizon_s,
             now: None,
-            held: Vec::new(),
+            held: Early::default(),
         }
     }
 
@@ -41,7 +97,7 @@ impl PoseGate {
     /// no time was known, in arrival order, to take in now.
     pub fn time(&mut self, now: Stamp) -> Vec<Vec<VehiclePose>> {
         self.now = Some(self.now.map_or(now, |n| n.max(now)));
-        std::mem::take(&mut self.held)
+        self.held.take()
     }
 
     /// Sorts one message's poses: `Ok(Some(poses))` to take in now (those not too far ahead),
@@ -56,27 +112,17 @@ impl PoseGate {
         refused: &mut Vec<Reject>,
     ) -> Result<Option<Vec<VehiclePose>>, Reject> {
         let Some(now) = self.now else {
-            if self.held.len() >= MAX_EARLY {
-                return Err(Reject::new(
-                    RejectKind::Overflow,
-                    format!("{MAX_EARLY} pose messages already wait for the fleet's time"),
-                ));
-            }
-            self.held.push(poses.to_vec());
+            self.held.hold(poses.to_vec())?;
             return Ok(None);
         };
         let mut ok = Vec::with_capacity(poses.len());
         for p in poses {
-            if p.stamp.secs_since(now) > self.horizon_s {
-                refused.push(Reject::new(
-                    RejectKind::Future,
-                    format!(
-                        "pose of {} stamped {} is more than {} s ahead of {now}",
-                        p.agent, p.stamp, self.horizon_s
-                    ),
-                ));
-            } else {
-                ok.push(*p);
+            match check_ahead(p.stamp, now, self.horizon_s) {
+                Ok(()) => ok.push(*p),
+                Err(r) => refused.push(Reject::new(
+                    r.kind,
+                    format!("pose of {}: {}", p.agent, r.reason),
+                )),
             }
         }
         Ok(Some(ok))

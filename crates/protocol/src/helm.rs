@@ -165,3 +165,60 @@ impl Helm {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use hetpatrol_grid::{Cell, Enu};
+
+    use super::*;
+
+    fn pose(t: f64, r: i32, c: i32) -> VehiclePose {
+        VehiclePose {
+            agent: AgentId::asv(0),
+            stamp: Stamp::from_secs_f64(t),
+            cell: Cell::new(r, c),
+            position: Enu { x: 0.0, y: 0.0 },
+            yaw: 0.0,
+        }
+    }
+
+    #[test]
+    fn due_without_a_goal_at_the_goal_after_its_time_or_after_the_timeout() {
+        let mut h = Helm::new(AgentId::asv(0), 3.0, 1.0);
+        assert!(h.pose_in(pose(0.0, 1, 1)), "no goal yet");
+        let (g, c) = h.decide(Cell::new(1, 3), 10.0, 2.5);
+        assert_eq!((g.stamp, g.cell), (Stamp::ZERO, Cell::new(1, 3)));
+        assert_eq!(c.score, 2.5);
+        assert!(!h.pose_in(pose(4.0, 1, 2)), "on its way");
+        assert!(
+            !h.pose_in(pose(8.0, 1, 3)),
+            "there early: the move is not over"
+        );
+        assert!(
+            h.pose_in(pose(10.0, 1, 3)),
+            "there, and the move's time is up"
+        );
+        h.decide(Cell::new(5, 5), 10.0, 0.0);
+        assert!(!h.pose_in(pose(25.0, 2, 3)), "late, but not 3 times late");
+        assert!(
+            h.pose_in(pose(40.0, 2, 3)),
+            "3 times the expected time: give up"
+        );
+        assert!(
+            !h.pose_in(pose(30.0, 2, 3)),
+            "an older pose changes nothing"
+        );
+    }
+
+    #[test]
+    fn the_claim_is_the_heartbeat() {
+        let mut h = Helm::new(AgentId::asv(0), 1.0, 1.0);
+        assert_eq!(h.wall(5.0), None, "nothing to repeat before a decision");
+        h.pose_in(pose(0.0, 1, 1));
+        h.wall(6.0);
+        h.decide(Cell::new(1, 2), 10.0, 0.0);
+        assert_eq!(h.wall(6.5), None);
+        assert!(h.wall(7.0).is_some(), "a second after the decision");
+        assert_eq!(h.wall(7.5), None);
+    }
+}

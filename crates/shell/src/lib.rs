@@ -30,6 +30,7 @@ mod args;
 mod context;
 pub mod convert;
 mod driver;
+mod history;
 mod node;
 pub mod qos;
 mod runtime;
@@ -38,9 +39,10 @@ mod vehicle;
 pub use args::{expand, normalise_namespace, resolve, RosArgs};
 pub use context::{Discovery, Range, MAX_DOMAIN_ID};
 pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
+pub use history::{Recovered, Recovery, HISTORY_SETTLE};
 pub use node::{ros_name, In, NodeSetup, Out, RosNode};
 pub use runtime::{init_logging, node_main, quiet_dds_logs, Rejects, Shutdown};
-pub use vehicle::{VehicleIn, VehicleMsg, VehicleOut};
+pub use vehicle::{FleetTime, TimeMsg, VehicleIn, VehicleMsg, VehicleOut, VehicleUpdate};
 
 pub use ros2_client;
 

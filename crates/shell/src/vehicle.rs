@@ -9,14 +9,15 @@ fleet, and, for a bridged vehicle, its pose out on `/tf`, `<ns>/pose` and `<ns>/
 | `ros` | `<ns>/pose` (map) or `<ns>/fix` (WGS-84), republished on `/tf` | `<ns>/goal`, `<ns>/goal/fix` |
 | `mavros` | `<ns>/mavros/global_position/global` (best effort), republished on `/tf`, `<ns>/pose`, `<ns>/fix` | `<ns>/mavros/setpoint_raw/global`, `<ns>/goal`, `<ns>/goal/fix` |
 */
-use hetpatrol_grid::Georeference;
+use hetpatrol_grid::{Georeference, LatLon};
 use hetpatrol_msgs::geometry_msgs::PoseStamped;
-use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
+use hetpatrol_msgs::hetpatrol_msgs::{GoalClaim, LockstepTick};
 use hetpatrol_msgs::mavros_msgs::GlobalPositionTarget;
+use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::sensor_msgs::NavSatFix;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, Bridge, Claim, Goal, VehiclePose};
+use hetpatrol_protocol::{AgentId, Bridge, Claim, Goal, Reject, Stamp, VehiclePose};
 
 use crate::{convert as cv, qos, Error, In, Inputs, Out, RosNode};
 
@@ -168,5 +169,115 @@ impl VehicleIn {
     /// The topic of the pose input, for reject counters.
     pub fn pose_topic(&self) -> &str {
         self.pose.as_ref().map_or("(pose)", In::topic)
+    }
+
+    /// The topic `m` came on, for reject counters.
+    pub fn topic_of(&self, m: &VehicleMsg) -> &str {
+        match m {
+            VehicleMsg::Pose(_) => self.pose_topic(),
+            VehicleMsg::Fix(_) => self.fix_topic(),
+        }
+    }
+
+    /// What `m` of `agent` says, in core terms.
+    ///
+    /// # Errors
+    /// The message's faults, with the topic it came on.
+    pub fn convert(
+        &self,
+        georef: &Georeference,
+        agent: AgentId,
+        m: &VehicleMsg,
+    ) -> Result<VehicleUpdate, (&str, Reject)> {
+        match m {
+            VehicleMsg::Pose(p) => cv::pose_from_msg(georef, agent, p)
+                .map(VehicleUpdate::Pose)
+                .map_err(|r| (self.pose_topic(), r)),
+            VehicleMsg::Fix(f) => cv::latlon_from_fix(f)
+                .map(|(stamp, at)| VehicleUpdate::Fix { stamp, at })
+                .map_err(|r| (self.fix_topic(), r)),
+        }
+    }
+}
+
+/// A bridged vehicle's message, converted.
+#[derive(Clone, Copy, Debug)]
+pub enum VehicleUpdate {
+    /// Its pose, to take in and to republish on `/tf` ([`VehicleOut::pose`]).
+    Pose(VehiclePose),
+    /// Its fix, which the planner's helm turns into a pose.
+    Fix {
+        /// When.
+        stamp: Stamp,
+        /// Where.
+        at: LatLon,
+    },
+}
+
+/// What gives a node the fleet's time: the world's ticks in lockstep, `/clock` with sim time;
+/// neither with wall time, where the node's own clock is the fleet's.
+pub struct FleetTime {
+    tick: Option<In<LockstepTick>>,
+    clock: Option<In<Clock>>,
+}
+
+/// A message of the fleet's time.
+pub enum TimeMsg {
+    /// `/lockstep/tick`.
+    Tick(LockstepTick),
+    /// `/clock`.
+    Clock(Clock),
+}
+
+impl TimeMsg {
+    /// The time it says.
+    ///
+    /// # Errors
+    /// A malformed tick.
+    pub fn stamp(&self) -> Result<Stamp, Reject> {
+        match self {
+            TimeMsg::Tick(t) => cv::watermarks_from_msg(t).map(|w| w.stamp),
+            TimeMsg::Clock(c) => Ok(cv::stamp_of(c.clock)),
+        }
+    }
+}
+
+impl FleetTime {
+    /// The subscriptions for a node running `lockstep` or with `sim_time`.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn subscribe(
+        node: &mut RosNode,
+        lockstep: bool,
+        sim_time: bool,
+    ) -> Result<FleetTime, Error> {
+        Ok(FleetTime {
+            tick: lockstep
+                .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
+                .transpose()?,
+            clock: (sim_time && !lockstep)
+                .then(|| node.subscription(&topics::CLOCK, None))
+                .transpose()?,
+        })
+    }
+
+    /// Whether the node's own (wall) clock is the fleet's time.
+    pub fn is_wall(&self) -> bool {
+        self.tick.is_none() && self.clock.is_none()
+    }
+
+    /// Adds these inputs to a node's, mapped by `f`.
+    pub fn add_to<'a, I: 'a>(
+        &'a self,
+        inputs: &mut Inputs<'a, I>,
+        f: impl Fn(TimeMsg) -> I + Copy + 'a,
+    ) {
+        if let Some(t) = &self.tick {
+            inputs.add(t, move |m| f(TimeMsg::Tick(m)));
+        }
+        if let Some(c) = &self.clock {
+            inputs.add(c, move |m| f(TimeMsg::Clock(m)));
+        }
     }
 }

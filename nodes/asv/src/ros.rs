@@ -17,14 +17,14 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use hetpatrol_msgs::hetpatrol_msgs::{GoalClaim, LockstepTick};
-use hetpatrol_msgs::rosgraph_msgs::Clock;
+use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{
-    Error, Incoming, Inputs, NodeSetup, VehicleIn, VehicleMsg, VehicleOut, WallClock,
+    Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
+    VehicleUpdate, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -34,8 +34,7 @@ enum In {
     Tf(TFMessage),
     Claim(GoalClaim),
     Vehicle(VehicleMsg),
-    Tick(LockstepTick),
-    Clock(Clock),
+    Time(TimeMsg),
 }
 
 /// The agent of a node's namespace token (`asv_3`), which must be of `kind`.
@@ -98,23 +97,12 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let ins = VehicleIn::new(&mut node, agent, bridge)?;
     let tf = node.subscription(&topics::TF, None)?;
     let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
-    // The fleet's time, which poses are checked against: the world's ticks in lockstep,
-    // /clock with sim time, else the wall clock.
-    let tick = lockstep
-        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
-        .transpose()?;
-    let clock_sub = (sim_time && !lockstep)
-        .then(|| node.subscription(&topics::CLOCK, None))
-        .transpose()?;
+    // The fleet's time, which poses are checked against.
+    let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let mut inputs = Inputs::new();
     inputs.add(&tf, In::Tf);
     inputs.add(&claims, In::Claim);
-    if let Some(t) = &tick {
-        inputs.add(t, In::Tick);
-    }
-    if let Some(c) = &clock_sub {
-        inputs.add(c, In::Clock);
-    }
+    time.add_to(&mut inputs, In::Time);
     ins.add_to(&mut inputs, In::Vehicle);
     let clock = WallClock::new();
     let mut out = Vec::new();
@@ -124,9 +112,8 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         let from = match &item {
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
             Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
-            Incoming::Msg(In::Vehicle(VehicleMsg::Pose(_))) => ins.pose_topic(),
-            Incoming::Msg(In::Vehicle(VehicleMsg::Fix(_))) => ins.fix_topic(),
-            Incoming::Msg(In::Tick(_)) => topics::LOCKSTEP_TICK.name,
+            Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
+            Incoming::Msg(In::Time(_)) => topics::LOCKSTEP_TICK.name,
             _ => "(clock)",
         };
         match item {
@@ -143,32 +130,26 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok(c) => core.handle(AsvInput::Claim(&c), &mut out),
                 Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
             },
-            Incoming::Msg(In::Vehicle(VehicleMsg::Pose(m))) => {
-                match cv::pose_from_msg(&georef, agent, &m) {
-                    Ok(p) => {
-                        outs.pose(&p);
-                        core.handle(AsvInput::Poses(std::slice::from_ref(&p)), &mut out);
-                    }
-                    Err(r) => rejects.refuse(&name, ins.pose_topic(), &r),
+            Incoming::Msg(In::Vehicle(m)) => match ins.convert(&georef, agent, &m) {
+                Ok(VehicleUpdate::Pose(p)) => {
+                    outs.pose(&p);
+                    core.handle(AsvInput::Poses(std::slice::from_ref(&p)), &mut out);
                 }
-            }
-            Incoming::Msg(In::Vehicle(VehicleMsg::Fix(m))) => match cv::latlon_from_fix(&m) {
-                Ok((stamp, at)) => core.handle(AsvInput::Fix { stamp, at }, &mut out),
-                Err(r) => rejects.refuse(&name, ins.fix_topic(), &r),
+                Ok(VehicleUpdate::Fix { stamp, at }) => {
+                    core.handle(AsvInput::Fix { stamp, at }, &mut out)
+                }
+                Err((topic, r)) => rejects.refuse(&name, topic, &r),
             },
-            Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
-                Ok(w) => core.handle(AsvInput::Time(w.stamp), &mut out),
+            Incoming::Msg(In::Time(m)) => match m.stamp() {
+                Ok(t) => core.handle(AsvInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
-            Incoming::Msg(In::Clock(c)) => {
-                core.handle(AsvInput::Time(cv::stamp_of(c.clock)), &mut out)
-            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
             Incoming::Tick => {}
         }
-        if !sim_time {
+        if time.is_wall() {
             core.handle(AsvInput::Time(clock.now()), &mut out);
         }
         core.handle(AsvInput::Wall(clock.secs()), &mut out);

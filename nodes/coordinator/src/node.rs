@@ -20,8 +20,8 @@ use std::sync::Arc;
 
 use hetpatrol_grid::{score, Cell, GridMap, NoiseKind, VisitedMask};
 use hetpatrol_protocol::{
-    AgentId, AgentKind, Claim, Intake, Reject, RejectKind, Roster, SampleReport, SnapshotReport,
-    Stamp, VehiclePose, Watermarks, MAX_EARLY,
+    check_ahead, AgentId, AgentKind, Claim, Early, Intake, Reject, RejectKind, Roster,
+    SampleReport, SnapshotReport, Stamp, VehiclePose, Watermarks,
 };
 
 use crate::{Acted, Idleness, IdlenessRates, Rewards};
@@ -169,7 +169,7 @@ pub struct CoordinatorNode {
     events: u64,
     newest: Option<Stamp>,
     /// Reports that came before any time reference, held until one comes.
-    early: Vec<Held>,
+    early: Early<Held>,
     start: Option<Stamp>,
     last_time: Option<Stamp>,
     last_publish: Option<Stamp>,
@@ -210,7 +210,7 @@ impl CoordinatorNode {
             truth: None,
             events: 0,
             newest: None,
-            early: Vec::new(),
+            early: Early::default(),
             start: None,
             last_time: None,
             last_publish: None,
@@ -369,14 +369,8 @@ impl CoordinatorNode {
 
     fn check_stamp(&self, stamp: Stamp) -> Result<(), Reject> {
         match self.newest {
-            Some(n) if stamp.secs_since(n) > self.cfg.horizon_s => Err(Reject::new(
-                RejectKind::Future,
-                format!(
-                    "stamp {stamp} is more than {} s ahead of {n}",
-                    self.cfg.horizon_s
-                ),
-            )),
-            _ => Ok(()),
+            Some(n) => check_ahead(stamp, n, self.cfg.horizon_s),
+            None => Ok(()),
         }
     }
 
@@ -396,22 +390,9 @@ impl CoordinatorNode {
         Ok(())
     }
 
-    /// Holds a report until there is a time to check its stamp against: a bogus stamp far
-    /// in the future must not get in before any real one could be compared with it.
-    fn hold(&mut self, h: Held) -> Result<(), Reject> {
-        if self.early.len() >= MAX_EARLY {
-            return Err(Reject::new(
-                RejectKind::Overflow,
-                format!("{MAX_EARLY} reports already wait for the first tick or clock"),
-            ));
-        }
-        self.early.push(h);
-        Ok(())
-    }
-
     /// Takes in the held reports, now that there is a time reference.
     fn release(&mut self, out: &mut Vec<CoordinatorOutput>) {
-        for h in std::mem::take(&mut self.early) {
+        for h in self.early.take() {
             let r = match &h {
                 Held::Pose(p) => self.pose(p, out),
                 Held::Sample(s) => self.sample(s),
@@ -438,7 +419,7 @@ impl CoordinatorNode {
         }
         self.cell_ok("pose", p.agent, p.cell)?;
         if self.newest.is_none() {
-            return self.hold(Held::Pose(*p));
+            return self.early.hold(Held::Pose(*p));
         }
         self.check_stamp(p.stamp)?;
         if self
@@ -477,7 +458,7 @@ impl CoordinatorNode {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
         if self.newest.is_none() {
-            return self.hold(Held::Sample(*s));
+            return self.early.hold(Held::Sample(*s));
         }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
@@ -496,7 +477,7 @@ impl CoordinatorNode {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.cfg.camera, self.cfg.camera_side)?;
         if self.newest.is_none() {
-            return self.hold(Held::Snapshot(s.clone()));
+            return self.early.hold(Held::Snapshot(s.clone()));
         }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;

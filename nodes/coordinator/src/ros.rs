@@ -17,7 +17,7 @@
 //!
 //! Estimate errors in the metrics are filled in while a ground truth is known (simulation),
 //! NaN otherwise.
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::time::Duration;
 
@@ -30,9 +30,9 @@ use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::std_msgs::{Float32MultiArray, Header, FRAME_MAP};
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, Reject, RejectKind, Stamp, VehiclePose};
+use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
-use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, WallClock};
+use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, WallClock};
 use hetpatrol_world::WorldParams;
 
 use crate::{
@@ -84,9 +84,6 @@ pub fn metrics_msg(m: &MetricsReport) -> FleetMetrics {
         estimate_w_rmse: m.estimate_w_rmse as f32,
     }
 }
-
-/// How long a free-running coordinator gives discovery before it takes in the history.
-const HISTORY_SETTLE: Duration = Duration::from_millis(700);
 
 /// Runs the coordinator until shutdown; returns it as it ended.
 ///
@@ -163,46 +160,29 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let clock_sub = (sim_time && !lockstep)
         .then(|| node.subscription(&topics::CLOCK, None))
         .transpose()?;
-    // What came in from the history: the live subscription delivers the same messages again
-    // when they were published while the history was being taken, and those repeats are
-    // no one's fault.
-    let mut recovered: BTreeSet<(AgentId, u32)> = BTreeSet::new();
+    let mut recovery = Recovery::default();
     if !lockstep {
-        // A late start or a restart: take in what our own publishers still hold (the poses
-        // on /tf come back by themselves: that topic is transient local).
+        // A late start or a restart: take in what our own publishers still hold.
         let asvs: Vec<AgentId> = samples.iter().map(|(a, _)| *a).collect();
         let drones: Vec<AgentId> = snapshots.iter().map(|(a, _)| *a).collect();
         let mut out = Vec::new();
-        let mut n =
-            node.recover_history(&topics::WATER_SAMPLE, &asvs, HISTORY_SETTLE, |a, m| match m
-                .map_err(|e| Reject::new(RejectKind::Undecodable, e))
-                .and_then(|m| cv::sample_from_msg(&georef, &m, a, |_| None))
-            {
-                Ok(s) => {
-                    recovered.insert((s.agent, s.sequence));
-                    core.handle(CoordinatorInput::Sample(&s), &mut out);
-                }
-                Err(r) => rejects.refuse(&name, &format!("/{a}/{}", topics::WATER_SAMPLE.name), &r),
-            })?;
-        n += node.recover_history(&topics::SNAPSHOT, &drones, Duration::ZERO, |a, m| {
-            match m
-                .map_err(|e| Reject::new(RejectKind::Undecodable, e))
-                .and_then(|m| cv::snapshot_from_msg(&map, &m, a))
-            {
-                Ok(s) => {
-                    recovered.insert((s.agent, s.sequence));
-                    core.handle(CoordinatorInput::Snapshot(&s), &mut out);
-                }
-                Err(r) => rejects.refuse(&name, &format!("/{a}/{}", topics::SNAPSHOT.name), &r),
-            }
-        })?;
+        recovery = Recovery::run(
+            &mut node,
+            &georef,
+            &map,
+            &asvs,
+            &drones,
+            &rejects,
+            &name,
+            |r| match r {
+                Recovered::Sample(s) => core.handle(CoordinatorInput::Sample(&s), &mut out),
+                Recovered::Snapshot(s) => core.handle(CoordinatorInput::Snapshot(&s), &mut out),
+            },
+        )?;
         for o in out {
             if let CoordinatorOutput::Rejected(r) = o {
                 rejects.refuse(&name, "(history)", &r);
             }
-        }
-        if n > 0 {
-            tracing::info!(node = %name, messages = n, "recovered the data published before this start");
         }
     }
     let mut inputs = Inputs::new();
@@ -343,8 +323,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                 }
                 CoordinatorOutput::Rejoined(a) => tracing::info!(node = %name, "{a} is back"),
                 CoordinatorOutput::Rejected(r)
-                    if r.kind == RejectKind::Duplicate
-                        && key.is_some_and(|k| recovered.remove(&k)) => {}
+                    if r.kind == RejectKind::Duplicate && recovery.forgive(key) => {}
                 CoordinatorOutput::Rejected(r) => rejects.refuse(&name, from, &r),
             }
         }

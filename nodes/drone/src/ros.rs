@@ -15,14 +15,14 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, LockstepTick};
-use hetpatrol_msgs::rosgraph_msgs::Clock;
+use hetpatrol_msgs::hetpatrol_msgs::DroneSnapshot;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::AgentKind;
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{
-    Error, Incoming, Inputs, NodeSetup, VehicleIn, VehicleMsg, VehicleOut, WallClock,
+    Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
+    VehicleUpdate, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -32,8 +32,7 @@ enum In {
     Capture(DroneSnapshot),
     Tf(TFMessage),
     Vehicle(VehicleMsg),
-    Tick(LockstepTick),
-    Clock(Clock),
+    Time(TimeMsg),
 }
 
 /// Runs drone node `k` (from its namespace) until shutdown.
@@ -92,22 +91,12 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let ins = VehicleIn::new(&mut node, agent, bridge)?;
     let captures = node.subscription(&topics::CAPTURE, Some(&id))?;
     let tf = node.subscription(&topics::TF, None)?;
-    // The fleet's time, which poses are checked against (see the ASV node).
-    let tick = lockstep
-        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
-        .transpose()?;
-    let clock_sub = (sim_time && !lockstep)
-        .then(|| node.subscription(&topics::CLOCK, None))
-        .transpose()?;
+    // The fleet's time, which poses are checked against.
+    let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let mut inputs = Inputs::new();
     inputs.add(&captures, In::Capture);
     inputs.add(&tf, In::Tf);
-    if let Some(t) = &tick {
-        inputs.add(t, In::Tick);
-    }
-    if let Some(c) = &clock_sub {
-        inputs.add(c, In::Clock);
-    }
+    time.add_to(&mut inputs, In::Time);
     ins.add_to(&mut inputs, In::Vehicle);
     let clock = WallClock::new();
     let mut out = Vec::new();
@@ -127,32 +116,26 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                     core.handle(DroneInput::Poses(&poses), &mut out);
                 }
             }
-            Incoming::Msg(In::Vehicle(VehicleMsg::Pose(m))) => {
-                match cv::pose_from_msg(&georef, agent, &m) {
-                    Ok(p) => {
-                        outs.pose(&p);
-                        core.handle(DroneInput::Poses(std::slice::from_ref(&p)), &mut out);
-                    }
-                    Err(r) => rejects.refuse(&name, ins.pose_topic(), &r),
+            Incoming::Msg(In::Vehicle(m)) => match ins.convert(&georef, agent, &m) {
+                Ok(VehicleUpdate::Pose(p)) => {
+                    outs.pose(&p);
+                    core.handle(DroneInput::Poses(std::slice::from_ref(&p)), &mut out);
                 }
-            }
-            Incoming::Msg(In::Vehicle(VehicleMsg::Fix(m))) => match cv::latlon_from_fix(&m) {
-                Ok((stamp, at)) => core.handle(DroneInput::Fix { stamp, at }, &mut out),
-                Err(r) => rejects.refuse(&name, ins.fix_topic(), &r),
+                Ok(VehicleUpdate::Fix { stamp, at }) => {
+                    core.handle(DroneInput::Fix { stamp, at }, &mut out)
+                }
+                Err((topic, r)) => rejects.refuse(&name, topic, &r),
             },
-            Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
-                Ok(w) => core.handle(DroneInput::Time(w.stamp), &mut out),
+            Incoming::Msg(In::Time(m)) => match m.stamp() {
+                Ok(t) => core.handle(DroneInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
-            Incoming::Msg(In::Clock(c)) => {
-                core.handle(DroneInput::Time(cv::stamp_of(c.clock)), &mut out)
-            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
             Incoming::Tick => {}
         }
-        if !sim_time {
+        if time.is_wall() {
             core.handle(DroneInput::Time(clock.now()), &mut out);
         }
         core.handle(DroneInput::Wall(clock.secs()), &mut out);

@@ -19,8 +19,8 @@ use std::sync::Arc;
 
 use hetpatrol_grid::{GridMap, NoiseFilter};
 use hetpatrol_protocol::{
-    AgentKind, Intake, Reject, RejectKind, Roster, SampleReport, SnapshotReport, Stamp, Watermarks,
-    MAX_EARLY,
+    check_ahead, AgentKind, Early, Intake, Reject, Roster, SampleReport, SnapshotReport, Stamp,
+    Watermarks,
 };
 
 use crate::{Estimate, Estimator, Measurement, Observations};
@@ -82,7 +82,7 @@ pub struct EstimatorNode {
     seen_tick: bool,
     newest: Option<Stamp>,
     /// Reports that came before any time reference, held until one comes.
-    early: Vec<Held>,
+    early: Early<Held>,
     last_estimate: Option<Stamp>,
     dirty: bool,
     errors: u64,
@@ -128,7 +128,7 @@ impl EstimatorNode {
             pending: None,
             seen_tick: false,
             newest: None,
-            early: Vec::new(),
+            early: Early::default(),
             last_estimate: None,
             dirty: true,
             errors: 0,
@@ -235,33 +235,14 @@ impl EstimatorNode {
 
     fn check_stamp(&self, stamp: Stamp) -> Result<(), Reject> {
         match self.newest {
-            Some(n) if stamp.secs_since(n) > self.cfg.horizon_s => Err(Reject::new(
-                RejectKind::Future,
-                format!(
-                    "stamp {stamp} is more than {} s ahead of {n}",
-                    self.cfg.horizon_s
-                ),
-            )),
-            _ => Ok(()),
+            Some(n) => check_ahead(stamp, n, self.cfg.horizon_s),
+            None => Ok(()),
         }
-    }
-
-    /// Holds a report until there is a time to check its stamp against: a bogus stamp far
-    /// in the future must not get in before any real one could be compared with it.
-    fn hold(&mut self, h: Held) -> Result<(), Reject> {
-        if self.early.len() >= MAX_EARLY {
-            return Err(Reject::new(
-                RejectKind::Overflow,
-                format!("{MAX_EARLY} reports already wait for the first tick or clock"),
-            ));
-        }
-        self.early.push(h);
-        Ok(())
     }
 
     /// Takes in the held reports, now that there is a time reference.
     fn release(&mut self, out: &mut Vec<EstimatorOutput>) {
-        for h in std::mem::take(&mut self.early) {
+        for h in self.early.take() {
             let r = match &h {
                 Held::Sample(s) => self.sample(s),
                 Held::Snapshot(s) => self.snapshot(s),
@@ -276,7 +257,7 @@ impl EstimatorNode {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
         if self.newest.is_none() {
-            return self.hold(Held::Sample(*s));
+            return self.early.hold(Held::Sample(*s));
         }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
@@ -289,7 +270,7 @@ impl EstimatorNode {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.camera.kind(), self.side)?;
         if self.newest.is_none() {
-            return self.hold(Held::Snapshot(s.clone()));
+            return self.early.hold(Held::Snapshot(s.clone()));
         }
         self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
@@ -391,6 +372,7 @@ mod tests {
     use crate::{EstimatorParams, Miopic};
     use hetpatrol_grid::{Cell, NoiseKind, Patch, Sample};
     use hetpatrol_protocol::AgentId;
+    use hetpatrol_protocol::RejectKind;
 
     fn node(lockstep: bool, camera: NoiseFilter) -> EstimatorNode {
         let map = Arc::new(GridMap::from_text("1 1 1 1\n1 1 0 1\n1 1 1 1\n1 1 1 1\n").unwrap());

@@ -20,7 +20,7 @@
 //! whether the fleet has drones (`world_sim`'s `drone_starts`) and their camera
 //! (`drone_camera`'s `noise`). An estimate that fails at run time is logged and counted, and
 //! the last good one stands: the node never publishes NaN.
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::time::Duration;
 
@@ -29,9 +29,9 @@ use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, LockstepTick, WaterSample};
 use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, Reject, RejectKind, Stamp, VehiclePose};
+use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
-use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, WallClock};
+use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Recovered, Recovery, WallClock};
 use hetpatrol_world::WorldParams;
 
 use crate::select;
@@ -44,9 +44,6 @@ enum In {
     Clock(Clock),
     Tf(TFMessage),
 }
-
-/// How long a free-running estimator gives discovery before it takes in the history.
-const HISTORY_SETTLE: Duration = Duration::from_millis(700);
 
 /// Runs the estimator until shutdown; returns it as it ended.
 ///
@@ -120,45 +117,29 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let tf = (!lockstep)
         .then(|| node.subscription(&topics::TF, None))
         .transpose()?;
-    // What came in from the history: the live subscription delivers the same messages again
-    // when they were published while the history was being taken, and those repeats are
-    // no one's fault.
-    let mut recovered: BTreeSet<(AgentId, u32)> = BTreeSet::new();
+    let mut recovery = Recovery::default();
     if !lockstep {
         // A late start or a restart: take in what our own publishers still hold.
         let asvs: Vec<AgentId> = samples.iter().map(|(a, _)| *a).collect();
         let drones: Vec<AgentId> = snapshots.iter().map(|(a, _)| *a).collect();
         let mut out = Vec::new();
-        let mut n =
-            node.recover_history(&topics::WATER_SAMPLE, &asvs, HISTORY_SETTLE, |a, m| match m
-                .map_err(|e| Reject::new(RejectKind::Undecodable, e))
-                .and_then(|m| cv::sample_from_msg(&georef, &m, a, |_| None))
-            {
-                Ok(s) => {
-                    recovered.insert((s.agent, s.sequence));
-                    core.handle(EstimatorInput::Sample(&s), &mut out);
-                }
-                Err(r) => rejects.refuse(&name, &format!("/{a}/{}", topics::WATER_SAMPLE.name), &r),
-            })?;
-        n += node.recover_history(&topics::SNAPSHOT, &drones, Duration::ZERO, |a, m| {
-            match m
-                .map_err(|e| Reject::new(RejectKind::Undecodable, e))
-                .and_then(|m| cv::snapshot_from_msg(&map, &m, a))
-            {
-                Ok(s) => {
-                    recovered.insert((s.agent, s.sequence));
-                    core.handle(EstimatorInput::Snapshot(&s), &mut out);
-                }
-                Err(r) => rejects.refuse(&name, &format!("/{a}/{}", topics::SNAPSHOT.name), &r),
-            }
-        })?;
+        recovery = Recovery::run(
+            &mut node,
+            &georef,
+            &map,
+            &asvs,
+            &drones,
+            &rejects,
+            &name,
+            |r| match r {
+                Recovered::Sample(s) => core.handle(EstimatorInput::Sample(&s), &mut out),
+                Recovered::Snapshot(s) => core.handle(EstimatorInput::Snapshot(&s), &mut out),
+            },
+        )?;
         for o in out {
             if let EstimatorOutput::Rejected(r) = o {
                 rejects.refuse(&name, "(history)", &r);
             }
-        }
-        if n > 0 {
-            tracing::info!(node = %name, messages = n, "recovered the data published before this start");
         }
     }
     let mut inputs = Inputs::new();
@@ -254,8 +235,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                     grid.publish(cv::field_grid(&map, &georef, &e.mean, stamp));
                 }
                 EstimatorOutput::Rejected(r)
-                    if r.kind == RejectKind::Duplicate
-                        && key.is_some_and(|k| recovered.remove(&k)) => {}
+                    if r.kind == RejectKind::Duplicate && recovery.forgive(key) => {}
                 EstimatorOutput::Rejected(r) => rejects.refuse(&name, from, &r),
                 EstimatorOutput::Notice(n) => tracing::warn!(node = %name, "{n}"),
             }

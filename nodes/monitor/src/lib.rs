@@ -190,3 +190,76 @@ pub fn csv(rows: &[MetricsReport]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use hetpatrol_grid::Enu;
+    use hetpatrol_protocol::Stamp;
+
+    use super::*;
+
+    fn pose(agent: AgentId, r: i32, c: i32) -> VehiclePose {
+        VehiclePose {
+            agent,
+            stamp: Stamp::ZERO,
+            cell: Cell::new(r, c),
+            position: Enu { x: 0.0, y: 0.0 },
+            yaw: 0.0,
+        }
+    }
+
+    #[test]
+    fn trails_keep_each_move_once_and_index_by_vehicle() {
+        let mut t = Trails::default();
+        let (a0, d1) = (AgentId::asv(0), AgentId::drone(1));
+        t.record(&[pose(a0, 1, 1), pose(d1, 5, 5)]);
+        t.record(&[pose(a0, 1, 1)]);
+        t.record(&[pose(a0, 1, 2), pose(d1, 2, 2)]);
+        assert_eq!(t.of(a0), [Cell::new(1, 1), Cell::new(1, 2)]);
+        // drone_0 was never seen: an empty trail in its place.
+        assert_eq!(
+            t.of_kind(AgentKind::Drone),
+            vec![vec![], vec![Cell::new(5, 5), Cell::new(2, 2)]]
+        );
+    }
+
+    #[test]
+    fn metrics_become_csv_rows_and_progress_lines_once_a_second() {
+        let m = MetricsReport {
+            stamp: Stamp::from_secs_f64(204.0),
+            event_index: 2,
+            sim_time_s: 204.0,
+            coverage: 0.25,
+            mean_asv_idleness: 0.5,
+            mean_total_idleness: 0.75,
+            weighted_idleness: 0.125,
+            estimate_mse: 0.0625,
+            estimate_rmse: 0.25,
+            estimate_w_rmse: 0.5,
+            asvs_online: 4,
+            drones_online: 1,
+        };
+        let mut n = MonitorNode::default();
+        assert!(
+            n.handle(MonitorInput::Metrics(&m)).is_some(),
+            "the first at once"
+        );
+        n.handle(MonitorInput::Wall(0.5));
+        assert!(n.handle(MonitorInput::Metrics(&m)).is_none());
+        n.handle(MonitorInput::Wall(1.2));
+        let line = n.handle(MonitorInput::Metrics(&m)).expect("a second later");
+        assert!(line.contains("coverage  25.0%"), "{line}");
+        assert!(line.contains("vehicles 4+1"), "{line}");
+        let text = csv(&n.metrics);
+        let mut lines = text.lines();
+        assert_eq!(
+            lines.next(),
+            Some("stamp_s,event_index,sim_time_s,coverage,mean_asv_idleness,mean_total_idleness,weighted_idleness,estimate_mse,estimate_rmse,estimate_w_rmse,asvs_online,drones_online")
+        );
+        assert_eq!(
+            lines.next(),
+            Some("204.000,2,204,0.25,0.5,0.75,0.125,0.0625,0.25,0.5,4,1")
+        );
+        assert_eq!(lines.count(), 2);
+    }
+}

@@ -1218,6 +1218,74 @@ mod tests {
     }
 
     #[test]
+    fn an_external_vehicle_is_not_simulated_and_its_pose_is_an_obstacle() {
+        let mut p = params();
+        p.external_vehicles = vec!["asv_0".into()];
+        let mut n = WorldNode::new(
+            loaded(10.0),
+            &p,
+            WorldConfig {
+                lockstep: false,
+                rtf: 1.0,
+                ..WorldConfig::default()
+            },
+        )
+        .expect("valid")
+        .0;
+        let mut out = Vec::new();
+        n.start(&mut out);
+        // The world publishes no pose for the real vehicle: its own node does.
+        let posed: Vec<AgentId> = out
+            .iter()
+            .filter_map(|o| match o {
+                WorldOutput::Poses { poses, .. } => Some(poses.iter().map(|p| p.agent)),
+                _ => None,
+            })
+            .flatten()
+            .collect();
+        assert!(!posed.contains(&AgentId::asv(0)), "{posed:?}");
+        assert!(posed.contains(&AgentId::asv(1)));
+        out.clear();
+        // A goal for it is not the world's to carry out.
+        n.handle(
+            WorldInput::Goal(Goal {
+                agent: AgentId::asv(0),
+                stamp: Stamp::ZERO,
+                cell: Cell::new(1, 3),
+            }),
+            &mut out,
+        );
+        n.handle(WorldInput::Wall(20.0), &mut out);
+        assert!(
+            !out.iter()
+                .any(|o| matches!(o, WorldOutput::Sample(s) if s.agent == AgentId::asv(0))),
+            "no simulated samples of a real vehicle"
+        );
+        // Its pose (from /tf) makes its cell an obstacle for the simulated ASVs; a pose of a
+        // simulated vehicle from outside is refused.
+        let pose = |agent, cell: Cell| VehiclePose {
+            agent,
+            stamp: Stamp::from_secs_f64(20.0),
+            cell,
+            position: Enu { x: 0.0, y: 0.0 },
+            yaw: 0.0,
+        };
+        out.clear();
+        n.handle(
+            WorldInput::ExternalPose(pose(AgentId::asv(0), Cell::new(4, 2))),
+            &mut out,
+        );
+        assert!(out.is_empty(), "{out:?}");
+        n.handle(
+            WorldInput::ExternalPose(pose(AgentId::asv(1), Cell::new(4, 2))),
+            &mut out,
+        );
+        assert!(
+            matches!(&out[..], [WorldOutput::Rejected(r)] if r.kind == RejectKind::UnknownAgent)
+        );
+    }
+
+    #[test]
     fn lockstep_refuses_real_vehicles_and_free_running_needs_a_rate() {
         let p = WorldParams {
             external_vehicles: vec!["asv_1".into()],
