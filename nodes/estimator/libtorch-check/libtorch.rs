@@ -1,5 +1,6 @@
-// Shared by the build scripts of hetpatrol-libtorch-check, hetpatrol-estimator and hetpatrol
-// (included with `include!`): finds libtorch, checks its version, returns its lib folder.
+// Shared by the build scripts of hetpatrol-libtorch-check, hetpatrol-estimator, hetpatrol-fleet
+// and hetpatrol (included with `include!`): finds libtorch, checks its version, returns its lib
+// folder.
 
 /// torch version for tch 0.24.0; keep in sync with scripts/setup-libtorch.
 const TORCH_VERSION: &str = "2.11.0";
