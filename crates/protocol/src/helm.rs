@@ -8,6 +8,7 @@
 //! simulated action always takes exactly its time, so the planner decides at every action's
 //! end, as the thesis's fleet does.
 use hetpatrol_grid::{Georeference, LatLon};
+use hetpatrol_params::Invalid;
 
 use crate::{AgentId, Claim, Goal, Reject, RejectKind, Stamp, VehiclePose};
 
@@ -40,6 +41,28 @@ impl Helm {
             last_heartbeat: f64::NEG_INFINITY,
             wall: 0.0,
         }
+    }
+
+    /// Checks a planner's `heartbeat_s` and `goal_timeout_factor` parameters.
+    ///
+    /// # Errors
+    /// The parameter at fault.
+    pub fn check_params(heartbeat_s: f64, goal_timeout_factor: f64) -> Result<(), Invalid> {
+        if !heartbeat_s.is_finite() || heartbeat_s <= 0.0 {
+            return Err(Invalid::new(
+                "heartbeat_s",
+                heartbeat_s,
+                "must be a positive number of seconds",
+            ));
+        }
+        if !goal_timeout_factor.is_finite() || goal_timeout_factor < 1.0 {
+            return Err(Invalid::new(
+                "goal_timeout_factor",
+                goal_timeout_factor,
+                "must be at least 1",
+            ));
+        }
+        Ok(())
     }
 
     /// Forgets the vehicle's state (a new episode).

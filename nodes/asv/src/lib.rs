@@ -34,6 +34,7 @@ pub use node::{goal_along, AsvConfig, AsvInput, AsvNode, AsvOutput};
 
 use hetpatrol_grid::{Cell, GridMap, Heading};
 use hetpatrol_params::{Invalid, Validate};
+use hetpatrol_protocol::Helm;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -78,20 +79,7 @@ impl Default for AsvParams {
 
 impl Validate for AsvParams {
     fn validate(&self) -> Result<(), Invalid> {
-        if !self.heartbeat_s.is_finite() || self.heartbeat_s <= 0.0 {
-            return Err(Invalid::new(
-                "heartbeat_s",
-                self.heartbeat_s,
-                "must be a positive number of seconds",
-            ));
-        }
-        if !self.goal_timeout_factor.is_finite() || self.goal_timeout_factor < 1.0 {
-            return Err(Invalid::new(
-                "goal_timeout_factor",
-                self.goal_timeout_factor,
-                "must be at least 1",
-            ));
-        }
+        Helm::check_params(self.heartbeat_s, self.goal_timeout_factor)?;
         if !(1..=64).contains(&self.lookahead) {
             return Err(Invalid::new(
                 "lookahead",

@@ -27,6 +27,7 @@ pub mod ros;
 
 use hetpatrol_grid::{Cell, GridMap, Patch};
 use hetpatrol_params::{Invalid, Validate};
+use hetpatrol_protocol::Helm;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -93,20 +94,7 @@ impl Validate for DroneParams {
                 "must be in [1, 129]",
             ));
         }
-        if !self.heartbeat_s.is_finite() || self.heartbeat_s <= 0.0 {
-            return Err(Invalid::new(
-                "heartbeat_s",
-                self.heartbeat_s,
-                "must be a positive number of seconds",
-            ));
-        }
-        if !self.goal_timeout_factor.is_finite() || self.goal_timeout_factor < 1.0 {
-            return Err(Invalid::new(
-                "goal_timeout_factor",
-                self.goal_timeout_factor,
-                "must be at least 1",
-            ));
-        }
+        Helm::check_params(self.heartbeat_s, self.goal_timeout_factor)?;
         Ok(())
     }
 }
