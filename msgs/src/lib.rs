@@ -62,6 +62,7 @@ pub mod geometry_msgs;
 pub mod hetpatrol_msgs;
 pub mod mavros_msgs;
 pub mod nav_msgs;
+mod octets;
 pub mod rosgraph_msgs;
 pub mod sensor_msgs;
 pub mod std_msgs;

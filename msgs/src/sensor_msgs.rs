@@ -114,6 +114,7 @@ pub struct Image {
     /// Bytes per row.
     pub step: u32,
     /// `step × height` bytes.
+    #[serde(with = "crate::octets")]
     pub data: Vec<u8>,
 }
 
