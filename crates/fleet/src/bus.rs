@@ -12,8 +12,8 @@
 //! | world: watermarks (`/lockstep/tick`) | estimator, coordinator, every planner (its time) |
 //! | world: ground truth | coordinator |
 //! | camera: snapshot | estimator, coordinator |
-//! | estimator: estimate | coordinator, world, planners |
-//! | coordinator: idleness | world, planners |
+//! | estimator: estimate | coordinator, world |
+//! | coordinator: idleness | world |
 //! | planner: goal | world |
 //! | planner: claim | world, coordinator, the other planners |
 //!
@@ -314,9 +314,6 @@ impl HeadlessBus {
                 );
                 self.world
                     .handle(WorldInput::Estimate(stamp), &mut self.world_out);
-                for a in &mut self.asvs {
-                    a.handle(AsvInput::Estimate(stamp), &mut self.asv_out);
-                }
             }
             Msg::Estimator(EstimatorOutput::Rejected(r)) => self.reject("estimator", r),
             Msg::Estimator(EstimatorOutput::Notice(_)) => {}
@@ -324,9 +321,6 @@ impl HeadlessBus {
                 CoordinatorOutput::Idleness(stamp) => {
                     self.world
                         .handle(WorldInput::Idleness(stamp), &mut self.world_out);
-                    for a in &mut self.asvs {
-                        a.handle(AsvInput::Idleness(stamp), &mut self.asv_out);
-                    }
                 }
                 CoordinatorOutput::Rejected(r) => self.reject("coordinator", r),
                 _ => {}

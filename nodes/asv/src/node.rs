@@ -1,8 +1,8 @@
 //! The `asv` node's handler: when the vehicle is due, where it goes next.
 //!
 //! The planner sees what a real system has: its own pose, the other vehicles' poses (`/tf`),
-//! the map, the latest estimate and idleness maps, and the other planners' claims. It
-//! decides for itself when its vehicle is due:
+//! the map, and the other planners' claims (the random planner weighs neither the estimate
+//! nor the idleness maps). It decides for itself when its vehicle is due:
 //!
 //! * it has no goal yet, or
 //! * its pose is in the goal cell and the move's time (`movement_length` cells at the ASV's
@@ -54,10 +54,6 @@ pub enum AsvInput<'a> {
     },
     /// Another planner's claim.
     Claim(&'a Claim),
-    /// The latest estimate's stamp (planners that weigh the estimate wait for it).
-    Estimate(Stamp),
-    /// The latest idleness maps' stamp.
-    Idleness(Stamp),
     /// The wall clock, seconds since the node started (heartbeat).
     Wall(f64),
     /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
@@ -108,8 +104,6 @@ pub struct AsvNode {
     gate: PoseGate,
     others: BTreeMap<AgentId, Cell>,
     claims: BTreeMap<AgentId, Claim>,
-    estimate: Option<Stamp>,
-    idleness: Option<Stamp>,
 }
 
 impl AsvNode {
@@ -132,8 +126,6 @@ impl AsvNode {
             planner,
             others: BTreeMap::new(),
             claims: BTreeMap::new(),
-            estimate: None,
-            idleness: None,
         }
     }
 
@@ -146,8 +138,6 @@ impl AsvNode {
         self.gate.reset();
         self.others.clear();
         self.claims.clear();
-        self.estimate = None;
-        self.idleness = None;
     }
 
     /// The vehicle.
@@ -238,8 +228,6 @@ impl AsvNode {
                     self.claims.insert(c.agent, *c);
                 }
             }
-            AsvInput::Estimate(s) => self.estimate = Some(s),
-            AsvInput::Idleness(s) => self.idleness = Some(s),
             AsvInput::Wall(t) => {
                 if let Some(c) = self.helm.wall(t) {
                     out.push(AsvOutput::Claim(c));
