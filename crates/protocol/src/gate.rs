@@ -1,11 +1,11 @@
-//! The time check every node applies to vehicle poses before it believes them.
+//! The time check every node applies to stamped reports before it believes them.
 //!
-//! A node keeps each vehicle's newest pose, so one pose stamped far in the future would
-//! shadow every real pose after it. [`PoseGate`] compares stamps with the newest time the
-//! node knows from the fleet (lockstep ticks, `/clock`, or the wall clock) and refuses those
-//! further ahead than any action can take. Until the first time reference comes there is
-//! nothing to compare with, so poses wait (a bounded number of messages), and are let through
-//! in order once it does.
+//! A node keeps each vehicle's newest pose and each cell's newest value, so one report stamped
+//! far in the future would shadow every real one after it. [`TimeGate`] compares stamps with
+//! the newest time the node knows from the fleet (lockstep ticks, `/clock`, or the wall clock)
+//! and refuses those further ahead than any action can take. Until the first time reference
+//! comes there is nothing to compare with, so reports wait (a bounded number), and are let
+//! through in order once it does. [`PoseGate`] is the planners' use of it.
 use crate::{Reject, RejectKind, Stamp, VehiclePose, MAX_EARLY};
 
 /// Checks that `stamp` is at most `horizon_s` ahead of `newest`, the newest time the node
@@ -24,61 +24,26 @@ pub fn check_ahead(stamp: Stamp, newest: Stamp, horizon_s: f64) -> Result<(), Re
     }
 }
 
-/// Reports a node holds while it has no time reference yet, in arrival order, at most
-/// [`MAX_EARLY`].
+/// The newest time a node knows from the fleet (lockstep ticks, `/clock`, or the wall clock),
+/// and the reports that wait for the first one.
+///
+/// Every node that keeps state from stamped reports checks their stamps here: too far ahead
+/// is refused ([`check_ahead`]), and before any time is known a report is held (at most
+/// [`MAX_EARLY`]) instead of being believed unchecked.
 #[derive(Clone, Debug)]
-pub struct Early<T> {
+pub struct TimeGate<T> {
+    horizon_s: f64,
+    now: Option<Stamp>,
     held: Vec<T>,
 }
 
-impl<T> Default for Early<T> {
-    fn default() -> Self {
-        Early { held: Vec::new() }
-    }
-}
-
-impl<T> Early<T> {
-    /// Holds `report`.
-    ///
-    /// # Errors
-    /// [`RejectKind::Overflow`] when [`MAX_EARLY`] are already held.
-    pub fn hold(&mut self, report: T) -> Result<(), Reject> {
-        if self.held.len() >= MAX_EARLY {
-            return Err(Reject::new(
-                RejectKind::Overflow,
-                format!("{MAX_EARLY} reports already wait for the fleet's time"),
-            ));
-        }
-        self.held.push(report);
-        Ok(())
-    }
-
-    /// Everything held, in arrival order; nothing is held after.
-    pub fn take(&mut self) -> Vec<T> {
-        std::mem::take(&mut self.held)
-    }
-
-    /// Drops everything held.
-    pub fn clear(&mut self) {
-        self.held.clear();
-    }
-}
-
-/// Poses checked against the fleet's time.
-#[derive(Clone, Debug)]
-pub struct PoseGate {
-    horizon_s: f64,
-    now: Option<Stamp>,
-    held: Early<Vec<VehiclePose>>,
-}
-
-impl PoseGate {
-    /// A gate that lets poses at most `horizon_s` ahead of the newest known time through.
-    pub fn new(horizon_s: f64) -> PoseGate {
-        PoseGate {
+impl<T> TimeGate<T> {
+    /// A gate that lets stamps at most `horizon_s` ahead of the newest known time through.
+    pub fn new(horizon_s: f64) -> TimeGate<T> {
+        TimeGate {
             horizon_s,
             now: None,
-            held: Early::default(),
+            held: Vec::new(),
         }
     }
 
@@ -93,13 +58,58 @@ impl PoseGate {
         self.now
     }
 
-    /// The fleet's time moved to `now` (later times only). Returns the messages held while
-    /// no time was known, in arrival order, to take in now.
-    pub fn time(&mut self, now: Stamp) -> Vec<Vec<VehiclePose>> {
+    /// The fleet's time moved to `now` (later times only).
+    pub fn advance(&mut self, now: Stamp) {
         self.now = Some(self.now.map_or(now, |n| n.max(now)));
-        self.held.take()
     }
 
+    /// What was held, in arrival order, once a time is known (nothing before).
+    pub fn take_held(&mut self) -> Vec<T> {
+        if self.now.is_some() {
+            std::mem::take(&mut self.held)
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// [`TimeGate::advance`], then [`TimeGate::take_held`].
+    pub fn time(&mut self, now: Stamp) -> Vec<T> {
+        self.advance(now);
+        self.take_held()
+    }
+
+    /// Whether a report stamped `stamp` can be taken in now: `Ok(false)` while no time is
+    /// known (hold it), `Ok(true)` within the horizon.
+    ///
+    /// # Errors
+    /// [`RejectKind::Future`] beyond the horizon.
+    pub fn ready(&self, stamp: Stamp) -> Result<bool, Reject> {
+        match self.now {
+            Some(now) => check_ahead(stamp, now, self.horizon_s).map(|()| true),
+            None => Ok(false),
+        }
+    }
+
+    /// Holds `report` until a time is known.
+    ///
+    /// # Errors
+    /// [`RejectKind::Overflow`] when [`MAX_EARLY`] are already held.
+    pub fn hold(&mut self, report: T) -> Result<(), Reject> {
+        if self.held.len() >= MAX_EARLY {
+            return Err(Reject::new(
+                RejectKind::Overflow,
+                format!("{MAX_EARLY} reports already wait for the fleet's time"),
+            ));
+        }
+        self.held.push(report);
+        Ok(())
+    }
+}
+
+/// The planners' gate: whole pose messages wait, and each pose is checked on its own.
+pub type PoseGate = TimeGate<Vec<VehiclePose>>;
+
+impl PoseGate {
     /// Sorts one message's poses: `Ok(Some(poses))` to take in now (those not too far ahead),
     /// with a refusal for each that is; `Ok(None)` when the message is held for want of a
     /// time.
@@ -111,14 +121,14 @@ impl PoseGate {
         poses: &[VehiclePose],
         refused: &mut Vec<Reject>,
     ) -> Result<Option<Vec<VehiclePose>>, Reject> {
-        let Some(now) = self.now else {
-            self.held.hold(poses.to_vec())?;
+        if self.now.is_none() {
+            self.hold(poses.to_vec())?;
             return Ok(None);
-        };
+        }
         let mut ok = Vec::with_capacity(poses.len());
         for p in poses {
-            match check_ahead(p.stamp, now, self.horizon_s) {
-                Ok(()) => ok.push(*p),
+            match self.ready(p.stamp) {
+                Ok(_) => ok.push(*p),
                 Err(r) => refused.push(Reject::new(
                     r.kind,
                     format!("pose of {}: {}", p.agent, r.reason),

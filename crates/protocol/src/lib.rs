@@ -43,7 +43,7 @@ mod stamp;
 
 pub use agent::{AgentId, AgentKind};
 pub use bridge::Bridge;
-pub use gate::{check_ahead, Early, PoseGate};
+pub use gate::{PoseGate, TimeGate};
 pub use helm::Helm;
 pub use intake::{Intake, MAX_AHEAD, MAX_EARLY};
 pub use kinematics::{Kinematics, FREE_RUNNING_HORIZON_S, MIN_FLIGHT_CELLS};

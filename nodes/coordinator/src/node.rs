@@ -20,8 +20,8 @@ use std::sync::Arc;
 
 use hetpatrol_grid::{score, Cell, GridMap, NoiseKind, VisitedMask};
 use hetpatrol_protocol::{
-    check_ahead, AgentId, AgentKind, Claim, Early, Intake, Reject, RejectKind, Roster,
-    SampleReport, SnapshotReport, Stamp, VehiclePose, Watermarks,
+    AgentId, AgentKind, Claim, Intake, Reject, RejectKind, Roster, SampleReport, SnapshotReport,
+    Stamp, TimeGate, VehiclePose, Watermarks,
 };
 
 use crate::{Acted, Idleness, IdlenessRates, Rewards};
@@ -167,9 +167,8 @@ pub struct CoordinatorNode {
     last_update: Option<Stamp>,
     truth: Option<Vec<f32>>,
     events: u64,
-    newest: Option<Stamp>,
-    /// Reports that came before any time reference, held until one comes.
-    early: Early<Held>,
+    /// The newest time known, and the reports that came before any.
+    gate: TimeGate<Held>,
     start: Option<Stamp>,
     last_time: Option<Stamp>,
     last_publish: Option<Stamp>,
@@ -209,8 +208,7 @@ impl CoordinatorNode {
             held: None,
             truth: None,
             events: 0,
-            newest: None,
-            early: Early::default(),
+            gate: TimeGate::new(cfg.horizon_s),
             start: None,
             last_time: None,
             last_publish: None,
@@ -261,8 +259,7 @@ impl CoordinatorNode {
         self.seen_tick = false;
         self.held = None;
         self.events = 0;
-        self.newest = None;
-        self.early.clear();
+        self.gate.reset();
         self.start = None;
         self.last_time = None;
         self.last_publish = None;
@@ -367,13 +364,6 @@ impl CoordinatorNode {
         }
     }
 
-    fn check_stamp(&self, stamp: Stamp) -> Result<(), Reject> {
-        match self.newest {
-            Some(n) => check_ahead(stamp, n, self.cfg.horizon_s),
-            None => Ok(()),
-        }
-    }
-
     fn cell_ok(&self, what: &str, a: AgentId, cell: Cell) -> Result<(), Reject> {
         if !self.map.contains(cell) {
             return Err(Reject::new(
@@ -392,7 +382,7 @@ impl CoordinatorNode {
 
     /// Takes in the held reports, now that there is a time reference.
     fn release(&mut self, out: &mut Vec<CoordinatorOutput>) {
-        for h in self.early.take() {
+        for h in self.gate.take_held() {
             let r = match &h {
                 Held::Pose(p) => self.pose(p, out),
                 Held::Sample(s) => self.sample(s),
@@ -418,10 +408,9 @@ impl CoordinatorNode {
             ));
         }
         self.cell_ok("pose", p.agent, p.cell)?;
-        if self.newest.is_none() {
-            return self.early.hold(Held::Pose(*p));
+        if !self.gate.ready(p.stamp)? {
+            return self.gate.hold(Held::Pose(*p));
         }
-        self.check_stamp(p.stamp)?;
         if self
             .positions
             .get(&p.agent)
@@ -457,10 +446,9 @@ impl CoordinatorNode {
     fn sample(&mut self, s: &SampleReport) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
-        if self.newest.is_none() {
-            return self.early.hold(Held::Sample(*s));
+        if !self.gate.ready(s.stamp)? {
+            return self.gate.hold(Held::Sample(*s));
         }
-        self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_sample(&self.map, s.sample.cell);
         if self.cfg.lockstep {
@@ -476,10 +464,9 @@ impl CoordinatorNode {
     ) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.cfg.camera, self.cfg.camera_side)?;
-        if self.newest.is_none() {
-            return self.early.hold(Held::Snapshot(s.clone()));
+        if !self.gate.ready(s.stamp)? {
+            return self.gate.hold(Held::Snapshot(s.clone()));
         }
-        self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_snapshot(&self.map, s.patch.centre);
         if self.cfg.lockstep {
@@ -514,7 +501,7 @@ impl CoordinatorNode {
     }
 
     fn tick(&mut self, w: &Watermarks) {
-        self.newest = Some(self.newest.map_or(w.stamp, |n| n.max(w.stamp)));
+        self.gate.advance(w.stamp);
         self.start.get_or_insert(w.stamp);
         if !self.cfg.lockstep {
             return;
@@ -677,7 +664,7 @@ impl CoordinatorNode {
     }
 
     fn time(&mut self, now: Stamp, out: &mut Vec<CoordinatorOutput>) {
-        self.newest = Some(self.newest.map_or(now, |n| n.max(now)));
+        self.gate.advance(now);
         self.start.get_or_insert(now);
         if self.cfg.lockstep {
             return;

@@ -19,8 +19,7 @@ use std::sync::Arc;
 
 use hetpatrol_grid::{GridMap, NoiseFilter};
 use hetpatrol_protocol::{
-    check_ahead, AgentKind, Early, Intake, Reject, Roster, SampleReport, SnapshotReport, Stamp,
-    Watermarks,
+    AgentKind, Intake, Reject, Roster, SampleReport, SnapshotReport, Stamp, TimeGate, Watermarks,
 };
 
 use crate::{Estimate, Estimator, Measurement, Observations};
@@ -80,9 +79,8 @@ pub struct EstimatorNode {
     intake: Intake,
     pending: Option<Watermarks>,
     seen_tick: bool,
-    newest: Option<Stamp>,
-    /// Reports that came before any time reference, held until one comes.
-    early: Early<Held>,
+    /// The newest time known, and the reports that came before any.
+    gate: TimeGate<Held>,
     last_estimate: Option<Stamp>,
     dirty: bool,
     errors: u64,
@@ -127,8 +125,7 @@ impl EstimatorNode {
             intake: Intake::new(),
             pending: None,
             seen_tick: false,
-            newest: None,
-            early: Early::default(),
+            gate: TimeGate::new(cfg.horizon_s),
             last_estimate: None,
             dirty: true,
             errors: 0,
@@ -168,8 +165,7 @@ impl EstimatorNode {
         self.intake.clear();
         self.pending = None;
         self.seen_tick = false;
-        self.newest = None;
-        self.early.clear();
+        self.gate.reset();
         self.last_estimate = None;
         self.dirty = true;
         self.estimate.mean.fill(0.0);
@@ -214,7 +210,7 @@ impl EstimatorNode {
                 Ok(())
             }
             EstimatorInput::Time(now) => {
-                self.newest = Some(self.newest.map_or(now, |n| n.max(now)));
+                self.gate.advance(now);
                 self.release(out);
                 if !self.cfg.lockstep {
                     let due = self.due_at().is_some_and(|d| now >= d);
@@ -233,16 +229,9 @@ impl EstimatorNode {
         }
     }
 
-    fn check_stamp(&self, stamp: Stamp) -> Result<(), Reject> {
-        match self.newest {
-            Some(n) => check_ahead(stamp, n, self.cfg.horizon_s),
-            None => Ok(()),
-        }
-    }
-
     /// Takes in the held reports, now that there is a time reference.
     fn release(&mut self, out: &mut Vec<EstimatorOutput>) {
-        for h in self.early.take() {
+        for h in self.gate.take_held() {
             let r = match &h {
                 Held::Sample(s) => self.sample(s),
                 Held::Snapshot(s) => self.snapshot(s),
@@ -256,10 +245,9 @@ impl EstimatorNode {
     fn sample(&mut self, s: &SampleReport) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
-        if self.newest.is_none() {
-            return self.early.hold(Held::Sample(*s));
+        if !self.gate.ready(s.stamp)? {
+            return self.gate.hold(Held::Sample(*s));
         }
-        self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs.ingest_sample(&self.map, s);
         self.dirty = true;
@@ -269,10 +257,9 @@ impl EstimatorNode {
     fn snapshot(&mut self, s: &SnapshotReport) -> Result<(), Reject> {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.camera.kind(), self.side)?;
-        if self.newest.is_none() {
-            return self.early.hold(Held::Snapshot(s.clone()));
+        if !self.gate.ready(s.stamp)? {
+            return self.gate.hold(Held::Snapshot(s.clone()));
         }
-        self.check_stamp(s.stamp)?;
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs
             .ingest_snapshot(&self.map, s, Measurement::of_filter(self.camera));
@@ -281,7 +268,7 @@ impl EstimatorNode {
     }
 
     fn tick(&mut self, w: &Watermarks) {
-        self.newest = Some(self.newest.map_or(w.stamp, |n| n.max(w.stamp)));
+        self.gate.advance(w.stamp);
         if !self.cfg.lockstep {
             return;
         }
