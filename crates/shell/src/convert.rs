@@ -272,9 +272,17 @@ pub fn poses_from_tf(georef: &Georeference, msg: &TFMessage) -> (Vec<VehiclePose
 
 /// A vehicle's pose as its `<ns>/fix`, stamped in its own frame.
 pub fn fix_msg(georef: &Georeference, p: &VehiclePose) -> NavSatFix {
-    let ll = georef.enu_to_latlon(p.position);
+    navsat(
+        &p.agent.base_link(),
+        p.stamp,
+        georef.enu_to_latlon(p.position),
+    )
+}
+
+/// A GNSS fix at `ll`, altitude 0, covariance unknown.
+fn navsat(frame: &str, stamp: Stamp, ll: LatLon) -> NavSatFix {
     NavSatFix {
-        header: header(&p.agent.base_link(), p.stamp),
+        header: header(frame, stamp),
         status: NavSatStatus {
             status: NavSatStatus::STATUS_FIX,
             service: NavSatStatus::SERVICE_GPS,
@@ -435,19 +443,7 @@ pub fn goal_msg(georef: &Georeference, g: &Goal) -> PoseStamped {
 
 /// A goal in WGS-84, as `<ns>/goal/fix`.
 pub fn goal_fix_msg(georef: &Georeference, g: &Goal) -> NavSatFix {
-    let ll = georef.cell_to_latlon(g.cell);
-    NavSatFix {
-        header: header(FRAME_MAP, g.stamp),
-        status: NavSatStatus {
-            status: NavSatStatus::STATUS_FIX,
-            service: NavSatStatus::SERVICE_GPS,
-        },
-        latitude: ll.lat,
-        longitude: ll.lon,
-        altitude: 0.0,
-        position_covariance: [0.0; 9],
-        position_covariance_type: NavSatFix::COVARIANCE_TYPE_UNKNOWN,
-    }
+    navsat(FRAME_MAP, g.stamp, georef.cell_to_latlon(g.cell))
 }
 
 /// A goal as a MAVROS position setpoint (`<ns>/mavros/setpoint_raw/global`).

@@ -323,11 +323,7 @@ impl RosNode {
         std::thread::sleep(settle);
         let mut n = 0;
         for (a, sub) in &subs {
-            for m in sub.drain(
-                Duration::ZERO,
-                Duration::from_millis(100),
-                Duration::from_secs(5),
-            ) {
+            for m in sub.drain(Duration::from_millis(100), Duration::from_secs(5)) {
                 n += 1;
                 f(*a, m);
             }
@@ -387,15 +383,10 @@ impl<T: DeserializeOwned + 'static> In<T> {
         &self.subscription
     }
 
-    /// Takes everything that arrives until the topic has been quiet for `quiet` (after at
-    /// least `settle`, time to match the publishers), or `limit` has passed. Messages that do
-    /// not decode are returned as errors, for the caller to count.
-    pub fn drain(
-        &self,
-        settle: Duration,
-        quiet: Duration,
-        limit: Duration,
-    ) -> Vec<Result<T, String>> {
+    /// Takes everything that arrives until the topic has been quiet for `quiet`, or `limit`
+    /// has passed. Messages that do not decode are returned as errors, for the caller to
+    /// count.
+    pub fn drain(&self, quiet: Duration, limit: Duration) -> Vec<Result<T, String>> {
         let t0 = Instant::now();
         let mut last = t0;
         let mut got = Vec::new();
@@ -412,7 +403,7 @@ impl<T: DeserializeOwned + 'static> In<T> {
                     last = Instant::now();
                 }
             }
-            if t0.elapsed() >= settle && last.elapsed() >= quiet {
+            if last.elapsed() >= quiet {
                 break;
             }
             std::thread::sleep(Duration::from_millis(5));

@@ -23,16 +23,17 @@ use std::time::Duration;
 
 use hetpatrol_grid::{Square, VisitedMask};
 use hetpatrol_msgs::hetpatrol_msgs::{
-    AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick, WaterSample,
+    AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, WaterSample,
 };
-use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::std_msgs::{Float32MultiArray, Header, FRAME_MAP};
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
-use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, WallClock};
+use hetpatrol_shell::{
+    Error, FleetTime, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, TimeMsg, WallClock,
+};
 use hetpatrol_world::WorldParams;
 
 use crate::{
@@ -44,11 +45,10 @@ enum In {
     Tf(TFMessage),
     Sample(AgentId, WaterSample),
     Snapshot(AgentId, DroneSnapshot),
-    Tick(LockstepTick),
+    Time(TimeMsg),
     Estimate(Image),
     Truth(Float32MultiArray),
     Claim(GoalClaim),
-    Clock(Clock),
 }
 
 /// The estimator's drone-square setting, which the coordinator's coverage follows.
@@ -154,12 +154,8 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let estimates = node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?;
     let truths = node.subscription(&topics::GROUND_TRUTH, None)?;
     let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
-    let tick = lockstep
-        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
-        .transpose()?;
-    let clock_sub = (sim_time && !lockstep)
-        .then(|| node.subscription(&topics::CLOCK, None))
-        .transpose()?;
+    // Ticks in lockstep, /clock with sim time free running.
+    let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let mut recovery = Recovery::default();
     if !lockstep {
         // A late start or a restart: take in what our own publishers still hold.
@@ -198,12 +194,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     inputs.add(&estimates, In::Estimate);
     inputs.add(&truths, In::Truth);
     inputs.add(&claims, In::Claim);
-    if let Some(t) = &tick {
-        inputs.add(t, In::Tick);
-    }
-    if let Some(c) = &clock_sub {
-        inputs.add(c, In::Clock);
-    }
+    time.add_to(&mut inputs, In::Time);
     let topic_of: BTreeMap<AgentId, String> = samples
         .iter()
         .map(|(a, s)| (*a, s.topic().to_owned()))
@@ -221,13 +212,13 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
         let from = match &item {
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
             Incoming::Msg(In::Sample(a, _) | In::Snapshot(a, _)) => topic(a),
-            Incoming::Msg(In::Tick(_)) => topics::LOCKSTEP_TICK.name,
+            Incoming::Msg(In::Time(TimeMsg::Tick(_))) => topics::LOCKSTEP_TICK.name,
             Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
             Incoming::Msg(In::Truth(_)) => topics::GROUND_TRUTH.name,
             Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
-            Incoming::Msg(In::Clock(_)) | Incoming::Undecodable { .. } | Incoming::Tick => {
-                "(clock)"
-            }
+            Incoming::Msg(In::Time(TimeMsg::Clock(_)))
+            | Incoming::Undecodable { .. }
+            | Incoming::Tick => "(clock)",
         };
         match item {
             Incoming::Msg(In::Tf(m)) => {
@@ -258,7 +249,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                 }
                 Err(r) => rejects.refuse(&name, from, &r),
             },
-            Incoming::Msg(In::Tick(m)) => match cv::watermarks_from_msg(&m) {
+            Incoming::Msg(In::Time(TimeMsg::Tick(m))) => match cv::watermarks_from_msg(&m) {
                 Ok(w) => core.handle(CoordinatorInput::Tick(&w), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
@@ -276,7 +267,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                 Ok(c) => core.handle(CoordinatorInput::Claim(&c), &mut out),
                 Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
             },
-            Incoming::Msg(In::Clock(c)) => sim_now = Some(cv::stamp_of(c.clock)),
+            Incoming::Msg(In::Time(TimeMsg::Clock(c))) => sim_now = Some(cv::stamp_of(c.clock)),
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }

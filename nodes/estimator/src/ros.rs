@@ -25,13 +25,14 @@ use std::ops::ControlFlow;
 use std::time::Duration;
 
 use hetpatrol_drone::DroneParams;
-use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, LockstepTick, WaterSample};
-use hetpatrol_msgs::rosgraph_msgs::Clock;
+use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, WaterSample};
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
-use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Recovered, Recovery, WallClock};
+use hetpatrol_shell::{
+    Error, FleetTime, Incoming, Inputs, NodeSetup, Recovered, Recovery, TimeMsg, WallClock,
+};
 use hetpatrol_world::WorldParams;
 
 use crate::select;
@@ -40,8 +41,7 @@ use crate::{EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorOutput, Est
 enum In {
     Sample(AgentId, WaterSample),
     Snapshot(AgentId, DroneSnapshot),
-    Tick(LockstepTick),
-    Clock(Clock),
+    Time(TimeMsg),
     Tf(TFMessage),
 }
 
@@ -108,12 +108,8 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             }
         }
     }
-    let tick = lockstep
-        .then(|| node.subscription(&topics::LOCKSTEP_TICK, None))
-        .transpose()?;
-    let clock_sub = (sim_time && !lockstep)
-        .then(|| node.subscription(&topics::CLOCK, None))
-        .transpose()?;
+    // Ticks in lockstep, /clock with sim time free running.
+    let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let tf = (!lockstep)
         .then(|| node.subscription(&topics::TF, None))
         .transpose()?;
@@ -151,12 +147,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
         let a = *a;
         inputs.add(s, move |m| In::Snapshot(a, m));
     }
-    if let Some(t) = &tick {
-        inputs.add(t, In::Tick);
-    }
-    if let Some(c) = &clock_sub {
-        inputs.add(c, In::Clock);
-    }
+    time.add_to(&mut inputs, In::Time);
     if let Some(t) = &tf {
         inputs.add(t, In::Tf);
     }
@@ -198,14 +189,14 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
             }
-            Incoming::Msg(In::Tick(m)) => {
+            Incoming::Msg(In::Time(TimeMsg::Tick(m))) => {
                 from = topics::LOCKSTEP_TICK.name;
                 match cv::watermarks_from_msg(&m) {
                     Ok(w) => core.handle(EstimatorInput::Tick(&w), &mut out),
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
             }
-            Incoming::Msg(In::Clock(c)) => sim_now = Some(cv::stamp_of(c.clock)),
+            Incoming::Msg(In::Time(TimeMsg::Clock(c))) => sim_now = Some(cv::stamp_of(c.clock)),
             Incoming::Msg(In::Tf(m)) => {
                 for p in cv::poses_from_tf(&georef, &m).0 {
                     poses.insert(p.agent, p);
