@@ -49,12 +49,15 @@ impl Track {
     }
 }
 
-/// Per-agent exactly-once bookkeeping.
+/// Per-agent exactly-once bookkeeping, and in lockstep the newest state the world announced.
 #[derive(Clone, Debug, Default)]
 pub struct Intake {
     tracks: BTreeMap<AgentId, Track>,
     lost: u64,
     restarts: u64,
+    /// The newest state announced and not yet taken.
+    pending: Option<Watermarks>,
+    seen_tick: bool,
 }
 
 impl Intake {
@@ -68,6 +71,43 @@ impl Intake {
         self.tracks.clear();
         self.lost = 0;
         self.restarts = 0;
+        self.pending = None;
+        self.seen_tick = false;
+    }
+
+    /// Takes the tick of a state: it becomes the pending state when it is newer than the one
+    /// pending. A node that starts with the fleet sees the initial state first (no data yet);
+    /// one whose first tick already counts data joined late or restarted: what came before
+    /// can never all arrive, so it is not waited for ([`Intake::adopt_floor`]).
+    pub fn tick(&mut self, w: &Watermarks) {
+        if !self.seen_tick {
+            self.seen_tick = true;
+            if w.next.iter().any(|&(_, n)| n > 0) {
+                self.adopt_floor(w);
+            }
+        }
+        if self.pending.as_ref().is_none_or(|p| w.stamp > p.stamp) {
+            self.pending = Some(w.clone());
+        }
+    }
+
+    /// The pending state, if any.
+    pub fn pending(&self) -> Option<&Watermarks> {
+        self.pending.as_ref()
+    }
+
+    /// The pending state once all its data is in; it is no longer pending after.
+    pub fn take_complete(&mut self) -> Option<Watermarks> {
+        if self.pending.as_ref().is_some_and(|w| self.reaches(w)) {
+            self.pending.take()
+        } else {
+            None
+        }
+    }
+
+    /// Drops the pending state (it was taken in by other means).
+    pub fn clear_pending(&mut self) {
+        self.pending = None;
     }
 
     /// Admits `(agent, sequence)` stamped `stamp`.
@@ -252,5 +292,51 @@ mod tests {
         i.admit(a, 3, s(3)).unwrap();
         assert_eq!(i.admit(a, 3, s(3)).unwrap_err().kind, RejectKind::Duplicate);
         assert_eq!(i.admit(a, 8, s(8)).unwrap_err().kind, RejectKind::Duplicate);
+    }
+
+    #[test]
+    fn the_newest_ticked_state_is_pending_until_its_data_is_in() {
+        let a = AgentId::asv(0);
+        let mut i = Intake::new();
+        let w = |t: i64, n: u32| Watermarks {
+            stamp: s(t),
+            next: vec![(a, n)],
+        };
+        // The initial state: nothing to wait for, complete at once.
+        i.tick(&w(0, 0));
+        assert_eq!(i.take_complete(), Some(w(0, 0)));
+        assert_eq!(i.take_complete(), None, "taken");
+        i.tick(&w(5, 2));
+        i.tick(&w(3, 1));
+        assert_eq!(
+            i.pending(),
+            Some(&w(5, 2)),
+            "an older tick does not replace a newer"
+        );
+        i.admit(a, 0, s(5)).unwrap();
+        assert_eq!(i.take_complete(), None, "one of two samples");
+        i.admit(a, 1, s(5)).unwrap();
+        assert_eq!(i.take_complete(), Some(w(5, 2)));
+        assert_eq!(
+            i.lost(),
+            0,
+            "a node that saw the start waits for everything"
+        );
+    }
+
+    #[test]
+    fn a_first_tick_with_data_counted_floors_the_intake() {
+        let a = AgentId::asv(0);
+        let mut i = Intake::new();
+        i.tick(&Watermarks {
+            stamp: s(40),
+            next: vec![(a, 10)],
+        });
+        assert_eq!(
+            i.lost(),
+            10,
+            "joined late: the 10 before it are not waited for"
+        );
+        assert!(i.take_complete().is_some());
     }
 }

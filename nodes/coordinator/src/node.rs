@@ -157,8 +157,6 @@ pub struct CoordinatorNode {
     lost: BTreeSet<AgentId>,
     intake: Intake,
     acted: BTreeMap<Stamp, BTreeSet<AgentId>>,
-    pending: Option<Watermarks>,
-    seen_tick: bool,
     held: Option<(Stamp, Vec<f32>)>,
     /// Free running: the latest estimate.
     importance: Vec<f32>,
@@ -203,8 +201,6 @@ impl CoordinatorNode {
             lost: BTreeSet::new(),
             intake: Intake::new(),
             acted: BTreeMap::new(),
-            pending: None,
-            seen_tick: false,
             held: None,
             truth: None,
             events: 0,
@@ -255,8 +251,6 @@ impl CoordinatorNode {
         self.last_reset.clear();
         self.intake.clear();
         self.acted.clear();
-        self.pending = None;
-        self.seen_tick = false;
         self.held = None;
         self.events = 0;
         self.gate.reset();
@@ -279,7 +273,7 @@ impl CoordinatorNode {
 
     /// What a lockstep state still waits for, for a log line; empty when nothing.
     pub fn waiting(&self) -> String {
-        let Some(w) = &self.pending else {
+        let Some(w) = self.intake.pending() else {
             return String::new();
         };
         let mut parts: Vec<String> = self
@@ -506,15 +500,7 @@ impl CoordinatorNode {
         if !self.cfg.lockstep {
             return;
         }
-        if !self.seen_tick {
-            self.seen_tick = true;
-            if w.next.iter().any(|&(_, n)| n > 0) {
-                self.intake.adopt_floor(w);
-            }
-        }
-        if self.pending.as_ref().is_none_or(|p| w.stamp > p.stamp) {
-            self.pending = Some(w.clone());
-        }
+        self.intake.tick(w);
     }
 
     fn estimate(
@@ -555,7 +541,7 @@ impl CoordinatorNode {
         // Lockstep: update at once when the state is complete, else hold a copy.
         if self.ready(stamp) {
             self.update(stamp, mean, out);
-        } else if self.pending.as_ref().is_none_or(|p| stamp >= p.stamp) {
+        } else if self.intake.pending().is_none_or(|p| stamp >= p.stamp) {
             self.held = Some((stamp, mean.to_vec()));
         }
         Ok(())
@@ -563,7 +549,7 @@ impl CoordinatorNode {
 
     /// Whether lockstep state `stamp` has all it needs but its estimate.
     fn ready(&self, stamp: Stamp) -> bool {
-        let Some(w) = self.pending.as_ref().filter(|w| w.stamp == stamp) else {
+        let Some(w) = self.intake.pending().filter(|w| w.stamp == stamp) else {
             return false;
         };
         if !self.intake.reaches(w) {
@@ -603,7 +589,7 @@ impl CoordinatorNode {
 
     /// One lockstep event: the thesis's per-event rule.
     fn update(&mut self, stamp: Stamp, mean: &[f32], out: &mut Vec<CoordinatorOutput>) {
-        self.pending = None;
+        self.intake.clear_pending();
         self.used.copy_from_slice(mean);
         let acted = self.acted.remove(&stamp).unwrap_or_default();
         self.acted = self.acted.split_off(&stamp);

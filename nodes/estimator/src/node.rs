@@ -77,8 +77,6 @@ pub struct EstimatorNode {
     estimate: Estimate,
     scratch: Estimate,
     intake: Intake,
-    pending: Option<Watermarks>,
-    seen_tick: bool,
     /// The newest time known, and the reports that came before any.
     gate: TimeGate<Held>,
     last_estimate: Option<Stamp>,
@@ -123,8 +121,6 @@ impl EstimatorNode {
             obs,
             estimator,
             intake: Intake::new(),
-            pending: None,
-            seen_tick: false,
             gate: TimeGate::new(cfg.horizon_s),
             last_estimate: None,
             dirty: true,
@@ -163,8 +159,6 @@ impl EstimatorNode {
     pub fn reset(&mut self) {
         self.obs.reset();
         self.intake.clear();
-        self.pending = None;
-        self.seen_tick = false;
         self.gate.reset();
         self.last_estimate = None;
         self.dirty = true;
@@ -174,7 +168,7 @@ impl EstimatorNode {
 
     /// What a lockstep state still waits for, for a log line; empty when nothing.
     pub fn waiting(&self) -> String {
-        match &self.pending {
+        match self.intake.pending() {
             Some(w) => {
                 let missing: Vec<String> = self
                     .intake
@@ -272,29 +266,12 @@ impl EstimatorNode {
         if !self.cfg.lockstep {
             return;
         }
-        if !self.seen_tick {
-            self.seen_tick = true;
-            // A node that starts with the fleet sees the initial state first (no data yet).
-            // One whose first state has data joined late or restarted: what came before can
-            // never all arrive; do not wait for it.
-            if w.next.iter().any(|&(_, n)| n > 0) {
-                self.intake.adopt_floor(w);
-            }
-        }
-        if self.pending.as_ref().is_none_or(|p| w.stamp > p.stamp) {
-            self.pending = Some(w.clone());
-        }
+        self.intake.tick(w);
     }
 
     fn try_lockstep(&mut self, out: &mut Vec<EstimatorOutput>) {
-        let ready = self
-            .pending
-            .as_ref()
-            .is_some_and(|w| self.intake.reaches(w));
-        if ready {
-            if let Some(w) = self.pending.take() {
-                self.run(w.stamp, out);
-            }
+        if let Some(w) = self.intake.take_complete() {
+            self.run(w.stamp, out);
         }
     }
 
