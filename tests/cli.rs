@@ -328,4 +328,43 @@ fn bad_input_gets_clear_errors() {
         "p.yaml",
     );
     fails_with(&["simulate", "--episodes", "0"], "--episodes");
+    // The launcher refuses bad arguments before any node starts (domain 210, loopback only,
+    // in case one did).
+    fails_with(
+        &["launch", "--domain", "210", "--respawn-delay=-1"],
+        "--respawn-delay",
+    );
+    fails_with(&["launch", "--domain", "210", "--duration", "5x"], "5x");
+    fails_with(
+        &[
+            "launch",
+            "--domain",
+            "210",
+            "-p",
+            "world_sim:external_vehicles:=[asv_9]",
+        ],
+        "external_vehicles",
+    );
+    fails_with(
+        &[
+            "launch",
+            "--domain",
+            "210",
+            "-p",
+            "asv:bridge:=carrier_pigeon",
+        ],
+        "carrier_pigeon",
+    );
+    // A real vehicle in the deterministic mode is a contradiction, named as such.
+    fails_with(
+        &[
+            "launch",
+            "--domain",
+            "210",
+            "--quiet",
+            "-p",
+            "world_sim:external_vehicles:=[asv_3]",
+        ],
+        "lockstep",
+    );
 }
