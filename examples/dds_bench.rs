@@ -1,8 +1,11 @@
 //! Benchmarks of the live fleet over DDS (figures, not tests).
 //!
 //! ```text
-//! cargo run --release --example dds_bench [-- EVENTS_SMALL EVENTS_LARGE SAMPLES]
+//! cargo run --release --example dds_bench [-- EVENTS_SMALL EVENTS_LARGE SAMPLES] [CASE…]
 //! ```
+//!
+//! A `CASE` word (`miopic`, `vae`, `4+1`, `40+10`, `wall`) keeps only the cases whose label
+//! holds every word given.
 //!
 //! Two tables, both in one process with one loopback-only participant per node, each case on
 //! a domain of its own (150–160):
@@ -232,10 +235,14 @@ fn wall_case(name: &str, estimator: &str, samples: usize, domain: u16) -> Result
 
 fn main() -> Result<()> {
     hetpatrol_shell::init_logging("warn");
-    let args: Vec<usize> = std::env::args()
-        .skip(1)
-        .filter_map(|a| a.parse().ok())
+    let raw: Vec<String> = std::env::args().skip(1).collect();
+    let args: Vec<usize> = raw.iter().filter_map(|a| a.parse().ok()).collect();
+    let words: Vec<&str> = raw
+        .iter()
+        .filter(|a| a.parse::<usize>().is_err())
+        .map(String::as_str)
         .collect();
+    let wanted = |label: &str| words.iter().all(|w| label.contains(w));
     let small = args.first().copied().unwrap_or(2000) as u64;
     let large = args.get(1).copied().unwrap_or(300) as u64;
     let samples = args.get(2).copied().unwrap_or(200);
@@ -259,16 +266,22 @@ fn main() -> Result<()> {
         ];
         // The VAE sets the pace (one imagine(10) per state): fewer events for the same time.
         let scale = if estimator == "vae" { 10 } else { 1 };
-        lockstep_case(estimator, &pick, (small / scale).max(20), domain)?;
-        let o: Vec<String> = large_fleet.iter().chain(&pick).cloned().collect();
-        lockstep_case(estimator, &o, (large / scale).max(20), domain + 1)?;
+        if wanted(&format!("{estimator} 4+1")) {
+            lockstep_case(estimator, &pick, (small / scale).max(20), domain)?;
+        }
+        if wanted(&format!("{estimator} 40+10")) {
+            let o: Vec<String> = large_fleet.iter().chain(&pick).cloned().collect();
+            lockstep_case(estimator, &o, (large / scale).max(20), domain + 1)?;
+        }
         domain += 2;
     }
     println!();
     println!("| wall-time estimator | samples timed | sample → estimate p50 | p99 | max |");
     println!("|---|---|---|---|---|");
-    wall_case("miopic", "miopic", samples, domain)?;
-    if vae_available {
+    if wanted("wall miopic") {
+        wall_case("miopic", "miopic", samples, domain)?;
+    }
+    if vae_available && wanted("wall vae") {
         wall_case("vae, one pass", "vae", samples, domain + 1)?;
     }
     Ok(())

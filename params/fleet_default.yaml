@@ -51,7 +51,10 @@ world_sim:
 
 asv:
   ros__parameters:
+    # random: the thesis's non-redundant mover | greedy: reward-greedy on the importance
+    # estimate (eq. 4), looking `horizon` moves ahead, in consensus with the other ASVs.
     planner: random
+    horizon: 2
     # Cells checked ahead along the heading (twice the move, as the thesis datasets).
     lookahead: 4
     # sim: simulated by world_sim | ros: a vehicle on <ns>/pose or <ns>/fix and <ns>/goal |
@@ -67,6 +70,8 @@ drone_camera:
     # nonoise | mean | fisheye
     noise: nonoise
     fisheye_side: 5
+    # random: a random water cell | idleness: the square with the most estimate-weighted
+    # total idleness per second of flight.
     planner: random
     bridge: sim
     heartbeat_s: 1.0

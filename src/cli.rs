@@ -40,6 +40,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Measure the simulator's speed and print a table.
     Bench(BenchArgs),
+    /// Compare planner pairs in closed loop (the estimate guiding the fleet) on test episodes.
+    Patrol(crate::patrol::PatrolArgs),
     /// Run the whole fleet as ROS 2 nodes over DDS (loopback-only unless
     /// ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET), then write a PNG and a metrics CSV.
     Launch(crate::launch::LaunchArgs),
@@ -229,6 +231,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             crate::bench::run(a.map.as_deref(), a.episodes, a.dataset_episodes, a.json)
         }
         Command::Launch(a) => crate::launch::run(a),
+        Command::Patrol(a) => crate::patrol::run(a).map(|()| ExitCode::SUCCESS),
         #[cfg(feature = "vae")]
         Command::Train(a) => crate::train::run(a).map(|()| ExitCode::SUCCESS),
         #[cfg(feature = "vae")]

@@ -26,7 +26,8 @@ use serde::Serialize;
 use tracing::info;
 
 use crate::cli::ScenarioArgs;
-use crate::train::{plot_lines, ScoreMean};
+use crate::render::plot_lines;
+use crate::train::ScoreMean;
 
 /// The four tests of thesis §4.4.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]

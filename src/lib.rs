@@ -25,6 +25,7 @@ pub mod dataset;
 pub mod evaluate;
 pub mod launch;
 pub mod npy;
+pub mod patrol;
 pub mod render;
 pub mod simulate;
 #[cfg(feature = "vae")]

@@ -7,7 +7,7 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{anyhow, bail, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use hetpatrol_grid::{Cell, GridMap};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
@@ -613,9 +613,134 @@ fn draw_camera_square<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A short axis label: three significant digits, no trailing zeros.
+fn tick_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let decimals = (2 - v.abs().log10().floor() as i64).max(0) as usize;
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    }
+}
+
+/// Draws line series `(name, points)` to a PNG; `log_y` for a log axis.
+pub fn plot_lines(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+    log_y: bool,
+) -> Result<()> {
+    use plotters::prelude::*;
+    let text = fonts_ready();
+    let pts = series
+        .iter()
+        .flat_map(|s| s.1.iter())
+        .filter(|p| p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        if !log_y || y > 0.0 {
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 1e-3, 1.0);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    if y1 <= y0 {
+        y1 = y0 * 2.0 + 1e-6;
+    }
+    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+        RGBColor(140, 86, 75),
+        RGBColor(227, 119, 194),
+        RGBColor(127, 127, 127),
+    ];
+    let mut b = ChartBuilder::on(&root);
+    b.margin(12);
+    if text {
+        b.caption(title, ("sans-serif", 20))
+            .x_label_area_size(36)
+            .y_label_area_size(64);
+    }
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart.map_err(|e| anyhow::anyhow!("{e}"))?;
+            if text {
+                chart
+                    .configure_mesh()
+                    .x_desc(x_label)
+                    .y_desc(y_label)
+                    .x_label_formatter(&|v| tick_label(*v))
+                    .y_label_formatter(&|v| tick_label(*v))
+                    .draw()
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+            }
+            for (k, (name, s)) in series.iter().enumerate() {
+                let c = colours[k % colours.len()];
+                let data: Vec<(f64, f64)> = s
+                    .iter()
+                    .copied()
+                    .filter(|p| p.1.is_finite() && (!log_y || p.1 > 0.0))
+                    .collect();
+                let drawn = chart
+                    .draw_series(std::iter::once(PathElement::new(data, c.stroke_width(2))))
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                if text {
+                    drawn.label(name.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
+                    });
+                }
+            }
+            if text {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+            }
+        }};
+    }
+    if log_y {
+        draw!(b.build_cartesian_2d(x0..x1, (y0.max(1e-9)..y1).log_scale()));
+    } else {
+        draw!(b.build_cartesian_2d(x0..x1, y0.min(0.0)..y1));
+    }
+    root.present()
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(tick_label(0.010000000000001), "0.01");
+        assert_eq!(tick_label(0.002), "0.002");
+        assert_eq!(tick_label(0.00045), "0.00045");
+        assert_eq!(tick_label(1000.0), "1000");
+        assert_eq!(tick_label(2.5), "2.5");
+        assert_eq!(tick_label(0.0), "0");
+    }
 
     const ROWS: usize = 12;
     const COLS: usize = 15;

@@ -228,6 +228,17 @@ fn dds_fleet_reproduces_fisheye_disk_painting_and_knn() {
 }
 
 #[test]
+fn dds_fleet_reproduces_the_guided_fleet() {
+    // The greedy ASVs decide on the estimate and idleness of each state, in consensus; the
+    // drone seeks idleness. Over DDS each planner must wait for exactly those maps.
+    check_identical(
+        &["asv:planner:=greedy", "drone_camera:planner:=idleness"],
+        10_001,
+        60,
+    );
+}
+
+#[test]
 fn dds_fleet_reproduces_a_larger_fleet() {
     check_identical(
         &[

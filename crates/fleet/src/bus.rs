@@ -12,10 +12,10 @@
 //! | world: watermarks (`/lockstep/tick`) | estimator, coordinator, every planner (its time) |
 //! | world: ground truth | coordinator |
 //! | camera: snapshot | estimator, coordinator |
-//! | estimator: estimate | coordinator, world |
-//! | coordinator: idleness | world |
+//! | estimator: estimate | coordinator, world, guided planners |
+//! | coordinator: idleness | world; guided planners (ASVs `w_A`, drones `w_T`) |
 //! | planner: goal | world |
-//! | planner: claim | world, coordinator, the other planners |
+//! | planner: claim | world, coordinator, the other planners (ASV claims: ASV planners) |
 //!
 //! A step advances the world by one event (thesis Algorithm 1) and delivers everything that
 //! follows from it, until every handler has answered: the estimate, the idleness maps and the
@@ -145,6 +145,7 @@ impl HeadlessBus {
         let kin = wp.kinematics();
         let map = loaded.map.clone();
         let horizon_s = kin.horizon_s(map.rows(), map.cols(), true);
+        let rewards = params.coordinator.reward_model();
         let asvs = (0..roster.asvs)
             .map(|k| {
                 AsvNode::new(
@@ -157,6 +158,7 @@ impl HeadlessBus {
                         seed,
                         kinematics: kin,
                         horizon_s,
+                        rewards,
                     },
                 )
             })
@@ -174,6 +176,7 @@ impl HeadlessBus {
                         kinematics: kin,
                         horizon_s,
                         side: wp.influence_side,
+                        rewards,
                     },
                 )
             })
@@ -314,6 +317,15 @@ impl HeadlessBus {
                 );
                 self.world
                     .handle(WorldInput::Estimate(stamp), &mut self.world_out);
+                for a in self.asvs.iter_mut().filter(|a| a.guided()) {
+                    a.handle(AsvInput::Estimate { stamp, field: mean }, &mut self.asv_out);
+                }
+                for d in self.drones.iter_mut().filter(|d| d.guided()) {
+                    d.handle(
+                        DroneInput::Estimate { stamp, field: mean },
+                        &mut self.drone_out,
+                    );
+                }
             }
             Msg::Estimator(EstimatorOutput::Rejected(r)) => self.reject("estimator", r),
             Msg::Estimator(EstimatorOutput::Notice(_)) => {}
@@ -321,6 +333,15 @@ impl HeadlessBus {
                 CoordinatorOutput::Idleness(stamp) => {
                     self.world
                         .handle(WorldInput::Idleness(stamp), &mut self.world_out);
+                    let idleness = self.coordinator.idleness();
+                    for a in self.asvs.iter_mut().filter(|a| a.guided()) {
+                        let field = idleness.asv();
+                        a.handle(AsvInput::Idleness { stamp, field }, &mut self.asv_out);
+                    }
+                    for d in self.drones.iter_mut().filter(|d| d.guided()) {
+                        let field = idleness.total();
+                        d.handle(DroneInput::Idleness { stamp, field }, &mut self.drone_out);
+                    }
                 }
                 CoordinatorOutput::Rejected(r) => self.reject("coordinator", r),
                 _ => {}
@@ -340,6 +361,9 @@ impl HeadlessBus {
                         .handle(CoordinatorInput::Claim(&c), &mut self.coord_out);
                     for a in &mut self.asvs {
                         a.handle(AsvInput::Claim(&c), &mut self.asv_out);
+                    }
+                    for d in &mut self.drones {
+                        d.handle(DroneInput::Claim(&c), &mut self.drone_out);
                     }
                 }
                 DroneOutput::Rejected(r) => self.reject("drone_camera", r),

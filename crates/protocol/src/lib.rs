@@ -17,6 +17,7 @@
 //! * [`Roster`] — which agents the fleet has and which of them the world simulates.
 //! * [`Helm`] — a planner node's view of its own vehicle: when it is due, its claim and
 //!   heartbeat, a bridged autopilot's fixes.
+//! * [`Guidance`] — a guided planner's latest estimate and idleness map, by stamp.
 //!
 //! ```
 //! use hetpatrol_protocol::{AgentId, Kinematics, Stamp};
@@ -33,6 +34,7 @@
 mod agent;
 mod bridge;
 mod gate;
+mod guidance;
 mod helm;
 mod intake;
 mod kinematics;
@@ -44,6 +46,7 @@ mod stamp;
 pub use agent::{AgentId, AgentKind};
 pub use bridge::Bridge;
 pub use gate::{PoseGate, TimeGate};
+pub use guidance::{Guidance, GuideMap, RewardModel};
 pub use helm::Helm;
 pub use intake::{Intake, MAX_AHEAD, MAX_EARLY};
 pub use kinematics::{Kinematics, FREE_RUNNING_HORIZON_S, MIN_FLIGHT_CELLS};

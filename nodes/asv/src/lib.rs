@@ -25,10 +25,12 @@
 //! ```
 #![warn(missing_docs)]
 
+mod greedy;
 mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
 
+pub use greedy::{Claimed, Greedy, Plan, Scene};
 pub use hetpatrol_protocol::Bridge;
 pub use node::{goal_along, AsvConfig, AsvInput, AsvNode, AsvOutput};
 
@@ -46,14 +48,27 @@ pub enum AsvPlanner {
     /// The thesis's random non-redundant mover.
     #[default]
     Random,
+    /// Reward-greedy on the importance estimate with look-ahead ([`Greedy`]), in consensus
+    /// with the other ASVs.
+    Greedy,
+}
+
+impl AsvPlanner {
+    /// Whether the planner reads the importance estimate and the idleness map.
+    pub fn guided(self) -> bool {
+        !matches!(self, AsvPlanner::Random)
+    }
 }
 
 /// `asv` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AsvParams {
-    /// Planner: `random` (the thesis's random non-redundant mover).
+    /// Planner: `random` (the thesis's random non-redundant mover) or `greedy` (reward-greedy
+    /// on the estimate, looking `horizon` moves ahead).
     pub planner: AsvPlanner,
+    /// Moves the greedy planner looks ahead (1–4; 8^horizon paths per decision).
+    pub horizon: u32,
     /// Cells checked ahead along the heading; 4, twice the move, as the thesis datasets used.
     pub lookahead: u32,
     /// How the vehicle is reached: `sim`, `ros` or `mavros`.
@@ -69,6 +84,7 @@ impl Default for AsvParams {
     fn default() -> Self {
         AsvParams {
             planner: AsvPlanner::Random,
+            horizon: 2,
             lookahead: 4,
             bridge: Bridge::Sim,
             heartbeat_s: 1.0,
@@ -80,6 +96,9 @@ impl Default for AsvParams {
 impl Validate for AsvParams {
     fn validate(&self) -> Result<(), Invalid> {
         Helm::check_params(self.heartbeat_s, self.goal_timeout_factor)?;
+        if !(1..=4).contains(&self.horizon) {
+            return Err(Invalid::new("horizon", self.horizon, "must be in [1, 4]"));
+        }
         if !(1..=64).contains(&self.lookahead) {
             return Err(Invalid::new(
                 "lookahead",
@@ -263,7 +282,7 @@ mod tests {
             .expect_err("zero")
             .to_string()
             .contains("heartbeat_s"));
-        let unknown: Result<AsvPlanner, _> = serde_json::from_str("\"greedy\"");
+        let unknown: Result<AsvPlanner, _> = serde_json::from_str("\"fastest\"");
         assert!(unknown.is_err());
     }
 

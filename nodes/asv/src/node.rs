@@ -1,8 +1,9 @@
 //! The `asv` node's handler: when the vehicle is due, where it goes next.
 //!
 //! The planner sees what a real system has: its own pose, the other vehicles' poses (`/tf`),
-//! the map, and the other planners' claims (the random planner weighs neither the estimate
-//! nor the idleness maps). It decides for itself when its vehicle is due:
+//! the map, the other planners' claims and, for the guided planner (`greedy`), the latest
+//! importance estimate and ASV idleness map ([`Guidance`]). It decides for itself when its
+//! vehicle is due:
 //!
 //! * it has no goal yet, or
 //! * its pose is in the goal cell and the move's time (`movement_length` cells at the ASV's
@@ -11,19 +12,24 @@
 //!   planned). In lockstep the factor is 1: a simulated move always takes exactly its time,
 //!   so the planner decides at every move's end, as the thesis's fleet does.
 //!
+//! A guided planner decides a due state only once it holds that state's estimate and
+//! idleness map (lockstep; free running it uses the newest it has). It then runs the fleet's
+//! consensus ([`Greedy::consensus`]) over the ASVs that moved in that state, whose poses came
+//! in the same message, and keeps its own part; the goals other planners claimed are taken.
+//!
 //! A decision is a [`Goal`] for the vehicle and a [`Claim`] for the fleet, stamped with the
 //! pose that made it due; the claim goes out again every `heartbeat_s` as the planner's
 //! heartbeat. With a `mavros` bridge the node also turns the autopilot's fixes into the
 //! vehicle's pose ([`AsvOutput::Pose`]).
 use std::collections::BTreeMap;
 
-use hetpatrol_grid::{stream_seed, Cell, GridMap, Heading, LatLon, LoadedMap};
+use hetpatrol_grid::{stream_seed, Cell, Disk, GridMap, Heading, LatLon, LoadedMap};
 use hetpatrol_protocol::{
-    AgentId, AgentKind, Claim, Goal, Helm, Kinematics, PoseGate, Reject, RejectKind, Roster, Stamp,
-    VehiclePose,
+    AgentId, AgentKind, Claim, Goal, Guidance, GuideMap, Helm, Kinematics, PoseGate, Reject,
+    RejectKind, RewardModel, Roster, Stamp, VehiclePose,
 };
 
-use crate::{AsvParams, Bridge, RandomNonRedundant};
+use crate::{AsvParams, AsvPlanner, Bridge, Greedy, RandomNonRedundant, Scene};
 
 /// How the node runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +44,8 @@ pub struct AsvConfig {
     pub kinematics: Kinematics,
     /// How far ahead of the fleet's newest time a pose may be stamped, seconds.
     pub horizon_s: f64,
+    /// The rewards a guided planner plans for (the coordinator's parameters).
+    pub rewards: RewardModel,
 }
 
 /// What the node takes in.
@@ -59,6 +67,20 @@ pub enum AsvInput<'a> {
     /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
     /// against it ([`PoseGate`]).
     Time(Stamp),
+    /// The importance estimate of a state (row-major; guided planners).
+    Estimate {
+        /// The state.
+        stamp: Stamp,
+        /// ω̂.
+        field: &'a [f32],
+    },
+    /// The ASV idleness map of a state (row-major; guided planners).
+    Idleness {
+        /// The state.
+        stamp: Stamp,
+        /// `w_A`.
+        field: &'a [f32],
+    },
 }
 
 /// What the node sends out.
@@ -104,6 +126,12 @@ pub struct AsvNode {
     gate: PoseGate,
     others: BTreeMap<AgentId, Cell>,
     claims: BTreeMap<AgentId, Claim>,
+    greedy: Option<Greedy>,
+    guidance: Guidance,
+    disk: Disk,
+    /// A guided decision waiting for its state's maps: the own pose, and the ASVs that moved
+    /// in that state.
+    pending: Option<(VehiclePose, BTreeMap<AgentId, Cell>)>,
 }
 
 impl AsvNode {
@@ -116,7 +144,16 @@ impl AsvNode {
         } else {
             params.goal_timeout_factor
         };
+        let greedy = (params.planner == AsvPlanner::Greedy).then(|| Greedy::new(params.horizon));
+        // The coordinator validated its radius; a bad one leaves the disk a single cell.
+        let disk = Disk::new(cfg.rewards.influence_radius)
+            .or_else(|_| Disk::new(0.0))
+            .unwrap_or_else(|_| unreachable!("a zero radius is valid"));
         AsvNode {
+            greedy,
+            guidance: Guidance::new(),
+            disk,
+            pending: None,
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
             gate: PoseGate::new(cfg.horizon_s),
             loaded,
@@ -138,6 +175,13 @@ impl AsvNode {
         self.gate.reset();
         self.others.clear();
         self.claims.clear();
+        self.guidance.reset();
+        self.pending = None;
+    }
+
+    /// Whether the planner reads the estimate and the idleness map.
+    pub fn guided(&self) -> bool {
+        self.greedy.is_some()
     }
 
     /// The vehicle.
@@ -190,6 +234,7 @@ impl AsvNode {
                 };
                 out.extend(refused.into_iter().map(AsvOutput::Rejected));
                 let mut own = None;
+                let mut moved = BTreeMap::new();
                 for p in &poses {
                     if !self.roster.contains(p.agent) {
                         out.push(AsvOutput::Rejected(Reject::new(
@@ -210,16 +255,24 @@ impl AsvNode {
                     } else if p.agent.kind == AgentKind::Asv {
                         self.others.insert(p.agent, p.cell);
                     }
+                    if p.agent.kind == AgentKind::Asv {
+                        moved.insert(p.agent, (p.stamp, p.cell));
+                    }
                 }
                 // Decide after the whole message: the others' poses of the same state count.
                 if let Some(p) = own {
-                    self.own_pose(p, out);
+                    let moved = moved
+                        .into_iter()
+                        .filter(|(_, (s, _))| *s == p.stamp)
+                        .map(|(a, (_, c))| (a, c))
+                        .collect();
+                    self.own_pose(p, moved, out);
                 }
             }
             AsvInput::Fix { stamp, at } => match self.helm.fix(&self.loaded.georef, stamp, at) {
                 Ok(p) => {
                     out.push(AsvOutput::Pose(p));
-                    self.own_pose(p, out);
+                    self.own_pose(p, [(p.agent, p.cell)].into(), out);
                 }
                 Err(r) => out.push(AsvOutput::Rejected(r)),
             },
@@ -233,11 +286,27 @@ impl AsvNode {
                     out.push(AsvOutput::Claim(c));
                 }
             }
+            AsvInput::Estimate { stamp, field } => {
+                self.guide(GuideMap::Estimate, stamp, field, out)
+            }
+            AsvInput::Idleness { stamp, field } => {
+                self.guide(GuideMap::Idleness, stamp, field, out)
+            }
         }
     }
 
-    fn own_pose(&mut self, p: VehiclePose, out: &mut Vec<AsvOutput>) {
+    fn own_pose(
+        &mut self,
+        p: VehiclePose,
+        moved: BTreeMap<AgentId, Cell>,
+        out: &mut Vec<AsvOutput>,
+    ) {
         if !self.helm.pose_in(p) {
+            return;
+        }
+        if self.guided() {
+            self.pending = Some((p, moved));
+            self.decide_guided(out);
             return;
         }
         let others: Vec<Cell> = self.others.values().copied().collect();
@@ -247,6 +316,66 @@ impl AsvNode {
         let (goal, claim) = self
             .helm
             .decide(cell, self.cfg.kinematics.asv_move_s(), 0.0);
+        out.push(AsvOutput::Goal(goal));
+        out.push(AsvOutput::Claim(claim));
+    }
+
+    /// Takes a guidance map (guided planners only) and decides if that completes a state.
+    fn guide(&mut self, which: GuideMap, stamp: Stamp, field: &[f32], out: &mut Vec<AsvOutput>) {
+        if !self.guided() {
+            return;
+        }
+        let cells = self.loaded.map.rows() * self.loaded.map.cols();
+        match self.guidance.take(which, stamp, field, cells) {
+            Ok(()) => self.decide_guided(out),
+            Err(r) => out.push(AsvOutput::Rejected(r)),
+        }
+    }
+
+    /// The guided decision of the pending pose, once its state's maps are in.
+    fn decide_guided(&mut self, out: &mut Vec<AsvOutput>) {
+        let (Some(greedy), Some((p, _))) = (self.greedy, self.pending.as_ref()) else {
+            return;
+        };
+        if !self.guidance.ready(p.stamp, self.cfg.lockstep) {
+            return;
+        }
+        let Some((p, moved)) = self.pending.take() else {
+            return;
+        };
+        let map = &self.loaded.map;
+        let (importance, idleness) = self.guidance.maps(map.water_mask());
+        let scene = Scene {
+            map,
+            importance: &importance,
+            idleness: &idleness,
+            disk: &self.disk,
+            tau: self.cfg.rewards.forgetting_factor as f32,
+            lambda: self.cfg.rewards.min_information_importance,
+            movement_length: self.cfg.kinematics.movement_length,
+        };
+        // Every ASV where it is; those that moved with this one decide with it, in
+        // lockstep (free running, each decides alone against the others' claims).
+        let mut fleet = self.others.clone();
+        fleet.insert(self.cfg.agent, p.cell);
+        let due: Vec<AgentId> = if self.cfg.lockstep {
+            moved.keys().copied().collect()
+        } else {
+            vec![self.cfg.agent]
+        };
+        let taken: Vec<Cell> = self
+            .claims
+            .iter()
+            .filter(|(a, _)| a.kind == AgentKind::Asv && !due.contains(a))
+            .map(|(_, c)| c.cell)
+            .collect();
+        let plans = greedy.consensus(&scene, &fleet, &due, &taken);
+        let (cell, score) = plans
+            .get(&self.cfg.agent)
+            .map_or((p.cell, 0.0), |plan| (plan.goal, plan.score));
+        let (goal, claim) = self
+            .helm
+            .decide(cell, self.cfg.kinematics.asv_move_s(), score);
         out.push(AsvOutput::Goal(goal));
         out.push(AsvOutput::Claim(claim));
     }
@@ -284,6 +413,7 @@ mod tests {
                     ..Kinematics::default()
                 },
                 horizon_s: 100.0,
+                rewards: RewardModel::default(),
             },
         );
         n.handle(AsvInput::Time(Stamp::ZERO), &mut Vec::new());
@@ -335,6 +465,86 @@ mod tests {
         // The move's end (2 cells of 10 m at 2 m/s = 10 s): due, wherever it ended.
         n.handle(AsvInput::Poses(&[pose(a0, 10.0, 5, 3)]), &mut out);
         assert_eq!(goals(&out).len(), 1);
+    }
+
+    #[test]
+    fn a_guided_planner_decides_with_its_states_maps_in_consensus() {
+        let mut n = AsvNode::new(
+            loaded(),
+            Roster::simulated(2, 1),
+            AsvParams {
+                planner: AsvPlanner::Greedy,
+                ..AsvParams::default()
+            },
+            AsvConfig {
+                agent: AgentId::asv(1),
+                lockstep: true,
+                seed: 3,
+                kinematics: Kinematics {
+                    cell_size_m: 10.0,
+                    asv_speed_mps: 2.0,
+                    ..Kinematics::default()
+                },
+                horizon_s: 100.0,
+                rewards: RewardModel::default(),
+            },
+        );
+        assert!(n.guided());
+        let mut out = Vec::new();
+        n.handle(AsvInput::Time(Stamp::ZERO), &mut out);
+        let (a0, a1) = (AgentId::asv(0), AgentId::asv(1));
+        let t = Stamp::ZERO;
+        n.handle(
+            AsvInput::Poses(&[pose(a0, 0.0, 5, 2), pose(a1, 0.0, 5, 6)]),
+            &mut out,
+        );
+        assert!(goals(&out).is_empty(), "no maps of the state yet");
+        let mut importance = vec![0.0f32; 100];
+        importance[5 * 10 + 4] = 5.0; // between the two
+        let idleness = vec![1.0f32; 100];
+        n.handle(
+            AsvInput::Estimate {
+                stamp: t,
+                field: &importance,
+            },
+            &mut out,
+        );
+        assert!(goals(&out).is_empty(), "the idleness map is still missing");
+        n.handle(
+            AsvInput::Idleness {
+                stamp: t,
+                field: &idleness,
+            },
+            &mut out,
+        );
+        let g = goals(&out);
+        assert_eq!(g.len(), 1);
+        // The fleet's consensus over both ASVs, computed independently, gives this goal.
+        let map = n.map().map.clone();
+        let disk = Disk::new(2.0).unwrap();
+        let scene = Scene {
+            map: &map,
+            importance: &importance,
+            idleness: &idleness,
+            disk: &disk,
+            tau: 0.01,
+            lambda: 1.0,
+            movement_length: 2,
+        };
+        let fleet = [(a0, Cell::new(5, 2)), (a1, Cell::new(5, 6))].into();
+        let plans = Greedy::new(2).consensus(&scene, &fleet, &[a0, a1], &[]);
+        assert_eq!(g[0].cell, plans[&a1].goal);
+        assert_ne!(plans[&a0].goal, plans[&a1].goal);
+        // A map of the wrong size is refused, not used.
+        out.clear();
+        n.handle(
+            AsvInput::Estimate {
+                stamp: t,
+                field: &[0.0; 3],
+            },
+            &mut out,
+        );
+        assert!(matches!(&out[..], [AsvOutput::Rejected(r)] if r.kind == RejectKind::Malformed));
     }
 
     #[test]

@@ -5,6 +5,7 @@
 //! | in | `/tf` | `tf2_msgs/TFMessage`: every vehicle's pose (its own, with `bridge: sim`) | tf |
 //! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim`: the other planners' goals | command |
 //! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
+//! | in | `/importance_estimate/image`, `/idleness/asv/image` (guided planners) | `sensor_msgs/Image` (32FC1, stamped with their state) | map |
 //! | in | `pose`, `fix` (`bridge: ros`) | `geometry_msgs/PoseStamped`, `sensor_msgs/NavSatFix` | sensor, best effort |
 //! | in | `mavros/global_position/global` (`bridge: mavros`) | `sensor_msgs/NavSatFix` | sensor best effort |
 //! | out | `goal`, `goal/fix` | `geometry_msgs/PoseStamped` (map), `sensor_msgs/NavSatFix` | command |
@@ -13,14 +14,16 @@
 //! | out | `/tf`, `pose`, `fix` (bridged vehicles) | the vehicle's pose from its fix | tf, sensor |
 //!
 //! The map, the fleet and the vehicle speeds come from the `world_sim` section of the shared
-//! params file; the planner's random stream is `stream_seed(seed, "asv", k)`.
+//! params file, the rewards a guided planner plans for from the `coordinator` section; the
+//! planner's random stream is `stream_seed(seed, "asv", k)`.
 use std::ops::ControlFlow;
 use std::time::Duration;
 
 use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
+use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind};
+use hetpatrol_protocol::{AgentId, AgentKind, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
@@ -35,6 +38,8 @@ enum In {
     Claim(GoalClaim),
     Vehicle(VehicleMsg),
     Time(TimeMsg),
+    Estimate(Image),
+    Idleness(Image),
 }
 
 /// The agent of a node's namespace token (`asv_3`), which must be of `kind`.
@@ -61,6 +66,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let agent = agent_of(setup.namespace_token(), AgentKind::Asv)?;
     let params: AsvParams = setup.node_params("asv")?;
     let world: WorldParams = setup.params.node("world_sim", "")?;
+    let rewards: RewardModel = setup.params.node("coordinator", "")?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
     if !roster.contains(agent) {
         return Err(Error::Setup(format!(
@@ -88,8 +94,10 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             seed: world.seed,
             kinematics: kin,
             horizon_s,
+            rewards,
         },
     );
+    let map = core.map().map.clone();
     let mut node = setup.node()?;
     let name = node.name().to_owned();
     let rejects = node.rejects().clone();
@@ -99,7 +107,19 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
     // The fleet's time, which poses are checked against.
     let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
+    let guidance = if core.guided() {
+        Some((
+            node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
+            node.subscription(&topics::ASV_IDLENESS_IMAGE, None)?,
+        ))
+    } else {
+        None
+    };
     let mut inputs = Inputs::new();
+    if let Some((e, i)) = &guidance {
+        inputs.add(e, In::Estimate);
+        inputs.add(i, In::Idleness);
+    }
     inputs.add(&tf, In::Tf);
     inputs.add(&claims, In::Claim);
     time.add_to(&mut inputs, In::Time);
@@ -114,6 +134,8 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
             Incoming::Msg(In::Time(_)) => topics::LOCKSTEP_TICK.name,
+            Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
+            Incoming::Msg(In::Idleness(_)) => topics::ASV_IDLENESS_IMAGE.name,
             _ => "(clock)",
         };
         match item {
@@ -143,6 +165,26 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             Incoming::Msg(In::Time(m)) => match m.stamp() {
                 Ok(t) => core.handle(AsvInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
+            },
+            Incoming::Msg(In::Estimate(img)) => match cv::field_from_image(&map, &img) {
+                Ok((stamp, field)) => core.handle(
+                    AsvInput::Estimate {
+                        stamp,
+                        field: &field,
+                    },
+                    &mut out,
+                ),
+                Err(r) => rejects.refuse(&name, from, &r),
+            },
+            Incoming::Msg(In::Idleness(img)) => match cv::field_from_image(&map, &img) {
+                Ok((stamp, field)) => core.handle(
+                    AsvInput::Idleness {
+                        stamp,
+                        field: &field,
+                    },
+                    &mut out,
+                ),
+                Err(r) => rejects.refuse(&name, from, &r),
             },
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)

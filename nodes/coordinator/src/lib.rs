@@ -122,6 +122,16 @@ impl Validate for CoordinatorParams {
 }
 
 impl CoordinatorParams {
+    /// The rewards these parameters pay, as a guided planner scores its options.
+    pub fn reward_model(&self) -> hetpatrol_protocol::RewardModel {
+        hetpatrol_protocol::RewardModel {
+            influence_radius: self.influence_radius,
+            influence_side: self.influence_side,
+            forgetting_factor: self.forgetting_factor,
+            min_information_importance: self.min_information_importance,
+        }
+    }
+
     /// Fresh idleness maps over `map`.
     pub fn idleness(&self, map: &GridMap) -> Result<Idleness, Invalid> {
         self.validate()?;

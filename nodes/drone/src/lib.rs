@@ -7,6 +7,8 @@
 //!   the camera's [`NoiseFilter`] (NoNoise, MeanNoise/fog, FishEyeNoise, for any odd square).
 //! * [`RandomDronePlanner`] — the dataset planner: a uniformly random water cell other than
 //!   the current one.
+//! * [`IdlenessSeeker`] — the guided planner: the square with the most estimate-weighted
+//!   total idleness per second of flight.
 //! * [`DroneNode`] — the `drone_camera` node's handler: filters each capture, decides when
 //!   the drone is due and where it flies next.
 //!
@@ -24,6 +26,7 @@
 mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
+mod seeker;
 
 use hetpatrol_grid::{Cell, GridMap, Patch};
 use hetpatrol_params::{Invalid, Validate};
@@ -35,6 +38,7 @@ use serde::{Deserialize, Serialize};
 pub use hetpatrol_grid::{NoiseFilter, NoiseKind, UnknownFilter};
 pub use hetpatrol_protocol::Bridge;
 pub use node::{DroneConfig, DroneInput, DroneNode, DroneOutput};
+pub use seeker::{IdlenessSeeker, Sky, SummedArea};
 
 /// The drone planners.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -43,6 +47,16 @@ pub enum DronePlanner {
     /// A uniformly random water cell other than the current one (the thesis datasets).
     #[default]
     Random,
+    /// The square with the most estimate-weighted total idleness per second of flight
+    /// ([`IdlenessSeeker`]).
+    Idleness,
+}
+
+impl DronePlanner {
+    /// Whether the planner reads the importance estimate and the idleness map.
+    pub fn guided(self) -> bool {
+        !matches!(self, DronePlanner::Random)
+    }
 }
 
 /// `drone_camera` node parameters.

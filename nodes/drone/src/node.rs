@@ -4,14 +4,18 @@
 //! configured [`NoiseFilter`] and out as the snapshot the estimator folds in, labelled with
 //! the filter's canonical name and keeping the capture's stamp and sequence. The planner
 //! decides when the drone is due ([`Helm`]: it reached its photo position, or the flight's
-//! time is up) and picks the next photo position.
+//! time is up) and picks the next photo position. The guided planner (`idleness`) decides a
+//! due state only once it holds that state's estimate and total idleness map (lockstep; free
+//! running, the newest it has), and leaves the squares other drones claimed to them.
+use std::collections::BTreeMap;
+
 use hetpatrol_grid::{stream_seed, Cell, LatLon, LoadedMap, NoiseKind, Patch};
 use hetpatrol_protocol::{
-    AgentId, Claim, Goal, Helm, Kinematics, PoseGate, Reject, RejectKind, Roster, SnapshotReport,
-    Stamp, VehiclePose,
+    AgentId, AgentKind, Claim, Goal, Guidance, GuideMap, Helm, Kinematics, PoseGate, Reject,
+    RejectKind, RewardModel, Roster, SnapshotReport, Stamp, VehiclePose,
 };
 
-use crate::{DroneCamera, DroneParams, RandomDronePlanner};
+use crate::{DroneCamera, DroneParams, DronePlanner, IdlenessSeeker, RandomDronePlanner, Sky};
 
 /// How the node runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -28,6 +32,8 @@ pub struct DroneConfig {
     pub horizon_s: f64,
     /// The camera square's side, cells.
     pub side: usize,
+    /// The rewards a guided planner plans for (the coordinator's parameters).
+    pub rewards: RewardModel,
 }
 
 /// What the node takes in.
@@ -51,6 +57,20 @@ pub enum DroneInput<'a> {
     /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
     /// against it ([`PoseGate`]).
     Time(Stamp),
+    /// The importance estimate of a state (row-major; guided planners).
+    Estimate {
+        /// The state.
+        stamp: Stamp,
+        /// ω̂.
+        field: &'a [f32],
+    },
+    /// The total idleness map of a state (row-major; guided planners).
+    Idleness {
+        /// The state.
+        stamp: Stamp,
+        /// `w_T`.
+        field: &'a [f32],
+    },
 }
 
 /// What the node sends out.
@@ -79,6 +99,10 @@ pub struct DroneNode {
     helm: Helm,
     gate: PoseGate,
     scratch: Patch,
+    seeker: Option<IdlenessSeeker>,
+    guidance: Guidance,
+    pending: Option<VehiclePose>,
+    claims: BTreeMap<AgentId, Cell>,
 }
 
 impl DroneNode {
@@ -97,6 +121,10 @@ impl DroneNode {
             params.goal_timeout_factor
         };
         DroneNode {
+            seeker: (params.planner == DronePlanner::Idleness).then_some(IdlenessSeeker),
+            guidance: Guidance::new(),
+            pending: None,
+            claims: BTreeMap::new(),
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
             gate: PoseGate::new(cfg.horizon_s),
             camera: DroneCamera::new(params.filter()),
@@ -120,6 +148,14 @@ impl DroneNode {
             .reset(stream_seed(seed, "drone", u64::from(self.cfg.agent.index)));
         self.helm.reset();
         self.gate.reset();
+        self.guidance.reset();
+        self.pending = None;
+        self.claims.clear();
+    }
+
+    /// Whether the planner reads the estimate and the idleness map.
+    pub fn guided(&self) -> bool {
+        self.seeker.is_some()
     }
 
     /// The drone.
@@ -181,7 +217,17 @@ impl DroneNode {
                 }
                 Err(r) => out.push(DroneOutput::Rejected(r)),
             },
-            DroneInput::Claim(_) => {}
+            DroneInput::Claim(c) => {
+                if c.agent.kind == AgentKind::Drone && c.agent != self.cfg.agent {
+                    self.claims.insert(c.agent, c.cell);
+                }
+            }
+            DroneInput::Estimate { stamp, field } => {
+                self.guide(GuideMap::Estimate, stamp, field, out)
+            }
+            DroneInput::Idleness { stamp, field } => {
+                self.guide(GuideMap::Idleness, stamp, field, out)
+            }
             DroneInput::Wall(t) => {
                 if let Some(c) = self.helm.wall(t) {
                     out.push(DroneOutput::Claim(c));
@@ -256,8 +302,52 @@ impl DroneNode {
         if !self.helm.pose_in(p) {
             return;
         }
+        if self.guided() {
+            self.pending = Some(p);
+            self.decide_guided(out);
+            return;
+        }
         let target = self.planner.plan(&self.loaded.map, p.cell);
         let expected = self.cfg.kinematics.flight_s(p.cell.distance(target));
+        let (goal, claim) = self.helm.decide(target, expected, 0.0);
+        out.push(DroneOutput::Goal(goal));
+        out.push(DroneOutput::Claim(claim));
+    }
+
+    /// Takes a guidance map (guided planners only) and decides if that completes a state.
+    fn guide(&mut self, which: GuideMap, stamp: Stamp, field: &[f32], out: &mut Vec<DroneOutput>) {
+        if !self.guided() {
+            return;
+        }
+        let cells = self.loaded.map.rows() * self.loaded.map.cols();
+        match self.guidance.take(which, stamp, field, cells) {
+            Ok(()) => self.decide_guided(out),
+            Err(r) => out.push(DroneOutput::Rejected(r)),
+        }
+    }
+
+    /// The guided decision of the pending pose, once its state's maps are in.
+    fn decide_guided(&mut self, out: &mut Vec<DroneOutput>) {
+        let (Some(seeker), Some(p)) = (self.seeker, self.pending) else {
+            return;
+        };
+        if !self.guidance.ready(p.stamp, self.cfg.lockstep) {
+            return;
+        }
+        self.pending = None;
+        let map = &self.loaded.map;
+        let (importance, idleness) = self.guidance.maps(map.water_mask());
+        let sky = Sky {
+            map,
+            idleness: &idleness,
+            importance: &importance,
+            lambda: self.cfg.rewards.min_information_importance,
+            side: self.cfg.side,
+        };
+        let taken: Vec<Cell> = self.claims.values().copied().collect();
+        let kin = self.cfg.kinematics;
+        let target = seeker.plan(&sky, p.cell, &taken, |d| kin.flight_s(d));
+        let expected = kin.flight_s(p.cell.distance(target));
         let (goal, claim) = self.helm.decide(target, expected, 0.0);
         out.push(DroneOutput::Goal(goal));
         out.push(DroneOutput::Claim(claim));
@@ -294,6 +384,7 @@ mod tests {
                 kinematics: Kinematics::default(),
                 horizon_s: 1e6,
                 side: 3,
+                rewards: RewardModel::default(),
             },
         );
         n.handle(DroneInput::Time(Stamp::ZERO), &mut Vec::new());

@@ -7,6 +7,7 @@
 //! | in | `/tf` | `tf2_msgs/TFMessage`: the drone's pose (with `bridge: sim`) | tf |
 //! | in | `pose`, `fix`, `mavros/global_position/global` | a bridged drone's pose (see [`hetpatrol_shell::VehicleIn`]) | sensor |
 //! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
+//! | in | `/importance_estimate/image`, `/idleness/total/image`, `/fleet/claims` (guided planner) | `sensor_msgs/Image` (32FC1, stamped with their state), `hetpatrol_msgs/GoalClaim` | map, command |
 //! | out | `snapshot` (`/drone_k/snapshot`) | `hetpatrol_msgs/DroneSnapshot` (filtered, canonical filter name) | sensor |
 //! | out | `goal`, `goal/fix`, `/fleet/claims` | the next photo position | command |
 //!
@@ -15,10 +16,11 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use hetpatrol_msgs::hetpatrol_msgs::DroneSnapshot;
+use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, GoalClaim};
+use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::AgentKind;
+use hetpatrol_protocol::{AgentKind, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
@@ -33,6 +35,9 @@ enum In {
     Tf(TFMessage),
     Vehicle(VehicleMsg),
     Time(TimeMsg),
+    Estimate(Image),
+    Idleness(Image),
+    Claim(GoalClaim),
 }
 
 /// Runs drone node `k` (from its namespace) until shutdown.
@@ -80,6 +85,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             kinematics: kin,
             horizon_s,
             side: world.influence_side,
+            rewards: setup.params.node::<RewardModel>("coordinator", "")?,
         },
     );
     let mut node = setup.node()?;
@@ -93,7 +99,21 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let tf = node.subscription(&topics::TF, None)?;
     // The fleet's time, which poses are checked against.
     let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
+    let guidance = if core.guided() {
+        Some((
+            node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
+            node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?,
+            node.subscription(&topics::FLEET_CLAIMS, None)?,
+        ))
+    } else {
+        None
+    };
     let mut inputs = Inputs::new();
+    if let Some((e, i, c)) = &guidance {
+        inputs.add(e, In::Estimate);
+        inputs.add(i, In::Idleness);
+        inputs.add(c, In::Claim);
+    }
     inputs.add(&captures, In::Capture);
     inputs.add(&tf, In::Tf);
     time.add_to(&mut inputs, In::Time);
@@ -102,6 +122,15 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let mut out = Vec::new();
     tracing::info!(node = %name, %agent, camera = core.camera().filter().name(), "drone camera ready");
     inputs.run(&setup.shutdown, |item| {
+        // Which topic a refusal by the core is about.
+        let from = match &item {
+            Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
+            Incoming::Msg(In::Idleness(_)) => topics::TOTAL_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Tf(_)) => topics::TF.name,
+            Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
+            _ => captures.topic(),
+        };
         match item {
             Incoming::Msg(In::Capture(m)) => match cv::snapshot_from_msg(&map, &m, agent) {
                 Ok(c) => core.handle(DroneInput::Capture(&c), &mut out),
@@ -130,6 +159,30 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok(t) => core.handle(DroneInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
+            Incoming::Msg(In::Estimate(img)) => match cv::field_from_image(&map, &img) {
+                Ok((stamp, field)) => core.handle(
+                    DroneInput::Estimate {
+                        stamp,
+                        field: &field,
+                    },
+                    &mut out,
+                ),
+                Err(r) => rejects.refuse(&name, topics::IMPORTANCE_ESTIMATE_IMAGE.name, &r),
+            },
+            Incoming::Msg(In::Idleness(img)) => match cv::field_from_image(&map, &img) {
+                Ok((stamp, field)) => core.handle(
+                    DroneInput::Idleness {
+                        stamp,
+                        field: &field,
+                    },
+                    &mut out,
+                ),
+                Err(r) => rejects.refuse(&name, topics::TOTAL_IDLENESS_IMAGE.name, &r),
+            },
+            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
+                Ok(c) => core.handle(DroneInput::Claim(&c), &mut out),
+                Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
+            },
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
@@ -147,7 +200,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 DroneOutput::Goal(g) => outs.goal(&g),
                 DroneOutput::Claim(c) => outs.claim(&c),
                 DroneOutput::Pose(p) => outs.pose(&p),
-                DroneOutput::Rejected(r) => rejects.refuse(&name, captures.topic(), &r),
+                DroneOutput::Rejected(r) => rejects.refuse(&name, from, &r),
             }
         }
         ControlFlow::Continue(Duration::from_millis(100))

@@ -123,6 +123,15 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         Ok(c) => c,
         Err(p) => p.into_inner(),
     };
+    // A launch stops the monitor once it has the last state's metrics; poses of the last
+    // states may still wait in the reader, and the trails must hold them too.
+    for m in tf
+        .drain(Duration::from_millis(50), Duration::from_secs(1))
+        .into_iter()
+        .flatten()
+    {
+        core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0));
+    }
     read_grids(&mut core);
     Ok(())
 }

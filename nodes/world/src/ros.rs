@@ -272,5 +272,16 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
         });
         ControlFlow::Continue(wait)
     });
+    if finished {
+        // The participant outlives the run by a moment: a reliable reader that lost a datagram
+        // of the last states (a busy subscriber's full socket) can still have it repaired.
+        let t0 = Instant::now();
+        while t0.elapsed() < END_LINGER && !setup.shutdown.requested() {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
     Ok(core)
 }
+
+/// How long the world's participant stays after the run's end.
+const END_LINGER: Duration = Duration::from_secs(1);

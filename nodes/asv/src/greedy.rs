@@ -1,0 +1,467 @@
+//! The reward-greedy ASV planner with look-ahead, and the fleet's consensus.
+//!
+//! # Score
+//!
+//! A path is `horizon` moves of `movement_length` mini-moves each, one heading per move. Each
+//! move ends in a cell `e_k` and is scored as the coordinator pays it (thesis eq. 4):
+//! `Σ_{v ∈ disk(e_k)} w_k(v)·(ω̂(v) + λ)`, where `w_k` is the ASV idleness aged along the path:
+//! every move adds τ (capped at 1) before paying, and the disk of every move's end drops to 0
+//! after paying. A path's score is the sum over its moves; the vehicle's goal is the end of the
+//! best path's first move. Cells that other vehicles claimed for their own move `j` count as
+//! reset at move `j` (so they pay only what they age back afterwards): two vehicles never get
+//! paid twice for one cell, which is what the redundancy `ρ_A` of eq. 4 shares out.
+//!
+//! A first move's mini-moves stop at land (the ASV stays at its last water cell, as the world
+//! moves it); a move whose first mini-move is land or another ASV is not a move. The end of a
+//! first move is never another vehicle's cell or goal.
+//!
+//! # Consensus ("optimists first")
+//!
+//! Every due vehicle's best score is found alone; then the vehicles plan in order of those
+//! scores, best first, each seeing the cells of the paths chosen before it as claimed and
+//! their goals as taken. Every planner runs the same consensus on the same state (poses, the
+//! estimate, the idleness map), so they agree without another round of messages; each
+//! executes only its own part.
+use std::collections::BTreeMap;
+
+use hetpatrol_grid::{Cell, Disk, GridMap, Heading};
+use hetpatrol_protocol::AgentId;
+
+/// What a plan is scored against: one state of the fleet.
+#[derive(Clone, Copy, Debug)]
+pub struct Scene<'a> {
+    /// The map.
+    pub map: &'a GridMap,
+    /// The importance estimate ω̂, row-major.
+    pub importance: &'a [f32],
+    /// The ASV idleness `w_A` of the state, row-major.
+    pub idleness: &'a [f32],
+    /// The ASV influence disk.
+    pub disk: &'a Disk,
+    /// Idleness added per move (the forgetting factor τ).
+    pub tau: f32,
+    /// `min_information_importance` λ.
+    pub lambda: f64,
+    /// Mini-moves per move.
+    pub movement_length: u32,
+}
+
+/// A chosen path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The end of the first move: the vehicle's goal.
+    pub goal: Cell,
+    /// The path's score (sum of the moves' eq. 4 rewards).
+    pub score: f64,
+    /// The end cell of every move of the path.
+    pub ends: Vec<Cell>,
+}
+
+/// The reward-greedy planner: exhaustive over the `8^horizon` heading sequences.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Greedy {
+    horizon: u32,
+}
+
+/// Cells claimed by vehicles that planned earlier: the move (1-based) at which each is reset,
+/// 0 where nobody claimed it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Claimed(Vec<u8>);
+
+impl Claimed {
+    /// Nothing claimed on a map of `cells` cells.
+    pub fn new(cells: usize) -> Claimed {
+        Claimed(vec![0; cells])
+    }
+
+    /// The move at which `index` is reset by someone else (0: never).
+    pub fn at(&self, index: usize) -> u8 {
+        self.0.get(index).copied().unwrap_or(0)
+    }
+
+    /// Claims every disk cell of `plan`'s moves.
+    pub fn add(&mut self, scene: &Scene<'_>, plan: &Plan) {
+        for (k, &e) in plan.ends.iter().enumerate() {
+            let step = u8::try_from(k + 1).unwrap_or(u8::MAX);
+            for i in scene.disk.water_indices(scene.map, e) {
+                if let Some(s) = self.0.get_mut(i) {
+                    if *s == 0 || step < *s {
+                        *s = step;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The end of a move of `length` mini-moves along `h` from `from`, stopping before land and
+/// before any cell of `blocked`; `None` when the first mini-move cannot be made.
+fn move_end(map: &GridMap, from: Cell, h: Heading, length: u32, blocked: &[Cell]) -> Option<Cell> {
+    let mut at = from;
+    for _ in 0..length {
+        let next = at.offset(h, 1);
+        if !map.is_water(next) || blocked.contains(&next) {
+            break;
+        }
+        at = next;
+    }
+    (at != from).then_some(at)
+}
+
+struct Search<'s, 'a> {
+    scene: &'s Scene<'a>,
+    claimed: &'s Claimed,
+    horizon: u32,
+    /// Cells reset along the current path, with their move.
+    resets: Vec<(usize, u8)>,
+    /// Move ends of the current path.
+    ends: Vec<Cell>,
+    best: Option<Plan>,
+}
+
+impl Search<'_, '_> {
+    /// `w_k(i)`: idleness of cell `i` when move `k` pays.
+    fn aged(&self, i: usize, k: u8) -> f64 {
+        let tau = f64::from(self.scene.tau);
+        let own = self
+            .resets
+            .iter()
+            .filter(|&&(c, s)| c == i && s < k)
+            .map(|&(_, s)| s)
+            .max()
+            .unwrap_or(0);
+        let other = match self.claimed.at(i) {
+            s if s > 0 && s <= k => s,
+            _ => 0,
+        };
+        let since = own.max(other);
+        if since > 0 {
+            (f64::from(k - since) * tau).min(1.0)
+        } else {
+            let w0 = f64::from(self.scene.idleness.get(i).copied().unwrap_or(0.0));
+            (w0 + f64::from(k) * tau).min(1.0)
+        }
+    }
+
+    fn reward(&self, end: Cell, k: u8) -> f64 {
+        let s = self.scene;
+        s.disk
+            .water_indices(s.map, end)
+            .map(|i| {
+                let w = f64::from(s.importance.get(i).copied().unwrap_or(0.0));
+                self.aged(i, k) * (w + s.lambda)
+            })
+            .sum()
+    }
+
+    fn descend(&mut self, from: Cell, k: u8, score: f64, first_blocked: &[Cell]) {
+        let mut moved = false;
+        if u32::from(k) <= self.horizon {
+            for h in Heading::ALL {
+                let blocked = if k == 1 { first_blocked } else { &[] };
+                let Some(end) =
+                    move_end(self.scene.map, from, h, self.scene.movement_length, blocked)
+                else {
+                    continue;
+                };
+                if k == 1 && first_blocked.contains(&end) {
+                    continue;
+                }
+                moved = true;
+                let r = self.reward(end, k);
+                let mark = self.resets.len();
+                self.resets.extend(
+                    self.scene
+                        .disk
+                        .water_indices(self.scene.map, end)
+                        .map(|i| (i, k)),
+                );
+                self.ends.push(end);
+                self.descend(end, k + 1, score + r, first_blocked);
+                self.ends.pop();
+                self.resets.truncate(mark);
+            }
+        }
+        if !moved && !self.ends.is_empty() {
+            // The path ends here (horizon reached, or nowhere to go).
+            if self.best.as_ref().is_none_or(|b| score > b.score) {
+                self.best = Some(Plan {
+                    goal: self.ends[0],
+                    score,
+                    ends: self.ends.clone(),
+                });
+            }
+        }
+    }
+}
+
+impl Greedy {
+    /// A planner looking `horizon` moves ahead (at least 1).
+    pub fn new(horizon: u32) -> Greedy {
+        Greedy {
+            horizon: horizon.max(1),
+        }
+    }
+
+    /// Moves looked ahead.
+    pub fn horizon(&self) -> u32 {
+        self.horizon
+    }
+
+    /// The best path from `from`, with `claimed` cells already reset by others and `blocked`
+    /// cells (the other vehicles and their goals) out of reach of the first move; `None` when
+    /// no first move can be made (hold). Ties go to the first heading in [`Heading::ALL`]
+    /// order.
+    pub fn plan(
+        &self,
+        scene: &Scene<'_>,
+        from: Cell,
+        claimed: &Claimed,
+        blocked: &[Cell],
+    ) -> Option<Plan> {
+        let mut s = Search {
+            scene,
+            claimed,
+            horizon: self.horizon,
+            resets: Vec::new(),
+            ends: Vec::new(),
+            best: None,
+        };
+        s.descend(from, 1, 0.0, blocked);
+        s.best
+    }
+
+    /// The consensus plan of the `due` vehicles of `fleet` (every ASV's cell): best-scoring
+    /// first, each seeing the earlier ones' paths as claimed and their goals as taken.
+    /// `taken` are the goals of vehicles that are not deciding now. A vehicle that cannot move
+    /// holds (its plan's goal is its own cell, score 0).
+    pub fn consensus(
+        &self,
+        scene: &Scene<'_>,
+        fleet: &BTreeMap<AgentId, Cell>,
+        due: &[AgentId],
+        taken: &[Cell],
+    ) -> BTreeMap<AgentId, Plan> {
+        let nobody = Claimed::new(scene.idleness.len());
+        let blocked_for = |a: AgentId, extra: &[Cell]| -> Vec<Cell> {
+            fleet
+                .iter()
+                .filter(|&(&b, _)| b != a)
+                .map(|(_, &c)| c)
+                .chain(taken.iter().copied())
+                .chain(extra.iter().copied())
+                .collect()
+        };
+        let mut order: Vec<(f64, AgentId)> = due
+            .iter()
+            .filter_map(|&a| {
+                let from = *fleet.get(&a)?;
+                let alone = self.plan(scene, from, &nobody, &blocked_for(a, &[]));
+                Some((alone.map_or(0.0, |p| p.score), a))
+            })
+            .collect();
+        // Optimists first; equal scores in vehicle order, so every planner agrees.
+        order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut claimed = Claimed::new(scene.idleness.len());
+        let mut goals = Vec::new();
+        let mut plans = BTreeMap::new();
+        for (_, a) in order {
+            let Some(&from) = fleet.get(&a) else {
+                continue;
+            };
+            let plan = self
+                .plan(scene, from, &claimed, &blocked_for(a, &goals))
+                .unwrap_or(Plan {
+                    goal: from,
+                    score: 0.0,
+                    ends: Vec::new(),
+                });
+            claimed.add(scene, &plan);
+            goals.push(plan.goal);
+            plans.insert(a, plan);
+        }
+        plans
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn open(n: usize) -> GridMap {
+        let row = vec!["1"; n].join(" ");
+        GridMap::from_text(&format!("{row}\n").repeat(n)).unwrap()
+    }
+
+    fn scene<'a>(
+        map: &'a GridMap,
+        importance: &'a [f32],
+        idleness: &'a [f32],
+        disk: &'a Disk,
+    ) -> Scene<'a> {
+        Scene {
+            map,
+            importance,
+            idleness,
+            disk,
+            tau: 0.01,
+            lambda: 1.0,
+            movement_length: 2,
+        }
+    }
+
+    #[test]
+    fn one_move_score_is_eq4_by_hand() {
+        // A 1×7 channel; the ASV at column 0, disk radius 1 (the cell and its 4 neighbours,
+        // only the row's cells are water). Moving east two mini-moves ends at column 2:
+        // disk {1, 2, 3}. Idleness 0.5 everywhere, aged by τ = 0.01 before paying: 0.51.
+        // ω̂ = [0, 0.2, 0.4, 0.6, 0, 0, 0], λ = 1:
+        // r = 0.51·1.2 + 0.51·1.4 + 0.51·1.6 = 0.51 · 4.2 = 2.142.
+        let map = GridMap::from_text("1 1 1 1 1 1 1\n").unwrap();
+        let disk = Disk::new(1.0).unwrap();
+        let importance = [0.0, 0.2, 0.4, 0.6, 0.0, 0.0, 0.0];
+        let idleness = [0.5f32; 7];
+        let s = scene(&map, &importance, &idleness, &disk);
+        let p = Greedy::new(1)
+            .plan(&s, Cell::new(0, 0), &Claimed::new(7), &[])
+            .unwrap();
+        assert_eq!(p.goal, Cell::new(0, 2));
+        assert!((p.score - 2.142).abs() < 1e-6, "{}", p.score);
+    }
+
+    #[test]
+    fn two_moves_age_and_reset_along_the_path() {
+        // The same channel, horizon 2. East then east again: move 1 pays 2.142 (above); move 2
+        // ends at column 4, disk {3, 4, 5}: cell 3 was reset by move 1 and aged once (0.01),
+        // cells 4 and 5 aged twice (0.52): 0.01·1.6 + 0.52·1.0 + 0.52·1.0 = 1.056.
+        // East then west (back to column 0, disk {0, 1}): 0.01·1.0 + 0.01·1.2 = 0.022.
+        let map = GridMap::from_text("1 1 1 1 1 1 1\n").unwrap();
+        let disk = Disk::new(1.0).unwrap();
+        let importance = [0.0, 0.2, 0.4, 0.6, 0.0, 0.0, 0.0];
+        let idleness = [0.5f32; 7];
+        let s = scene(&map, &importance, &idleness, &disk);
+        let p = Greedy::new(2)
+            .plan(&s, Cell::new(0, 0), &Claimed::new(7), &[])
+            .unwrap();
+        assert_eq!(p.ends, vec![Cell::new(0, 2), Cell::new(0, 4)]);
+        assert!((p.score - (2.142 + 1.056)).abs() < 1e-6, "{}", p.score);
+    }
+
+    #[test]
+    fn claimed_cells_pay_only_what_they_aged_back() {
+        let map = GridMap::from_text("1 1 1 1 1 1 1\n").unwrap();
+        let disk = Disk::new(1.0).unwrap();
+        let importance = [0.0; 7];
+        let idleness = [1.0f32; 7];
+        let s = scene(&map, &importance, &idleness, &disk);
+        let mut claimed = Claimed::new(7);
+        // Someone else resets columns 1..=3 at move 1.
+        claimed.add(
+            &s,
+            &Plan {
+                goal: Cell::new(0, 2),
+                score: 0.0,
+                ends: vec![Cell::new(0, 2)],
+            },
+        );
+        // From column 3 the planner goes east (fresh cells), not west into the claim.
+        let p = Greedy::new(1)
+            .plan(&s, Cell::new(0, 3), &claimed, &[])
+            .unwrap();
+        assert_eq!(p.goal, Cell::new(0, 5));
+        // Disk {4, 5, 6}: 1.0 each (capped), λ = 1.
+        assert!((p.score - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn land_and_other_vehicles_stop_the_first_move() {
+        let map = GridMap::from_text("1 1 0\n1 1 1\n").unwrap();
+        let disk = Disk::new(0.0).unwrap();
+        let importance = [0.0; 6];
+        let idleness = [1.0f32; 6];
+        let s = scene(&map, &importance, &idleness, &disk);
+        // Boxed in: land east, other ASVs on every water neighbour.
+        let others = [
+            Cell::new(0, 0),
+            Cell::new(1, 0),
+            Cell::new(1, 1),
+            Cell::new(1, 2),
+        ];
+        assert_eq!(
+            Greedy::new(2).plan(&s, Cell::new(0, 1), &Claimed::new(6), &others),
+            None
+        );
+    }
+
+    #[test]
+    fn the_most_optimistic_vehicle_chooses_first() {
+        // Two ASVs in a 1×9 channel at columns 3 and 5, disk radius 0; the estimate is high
+        // only between them (column 4, ω̂ = 10). Alone, each scores 1·(10 + 1) = 11 by moving
+        // to column 4 (the other vehicle stops its second mini-move). Equal scores go in
+        // vehicle order: asv_0 takes column 4; asv_1 cannot enter it and goes east to 7.
+        let map = GridMap::from_text("1 1 1 1 1 1 1 1 1\n").unwrap();
+        let disk = Disk::new(0.0).unwrap();
+        let mut importance = [0.0f32; 9];
+        importance[4] = 10.0;
+        let idleness = [1.0f32; 9];
+        let s = scene(&map, &importance, &idleness, &disk);
+        let fleet: BTreeMap<AgentId, Cell> = [
+            (AgentId::asv(0), Cell::new(0, 3)),
+            (AgentId::asv(1), Cell::new(0, 5)),
+        ]
+        .into();
+        let plans = Greedy::new(1).consensus(&s, &fleet, &[AgentId::asv(0), AgentId::asv(1)], &[]);
+        let (g0, g1) = (plans[&AgentId::asv(0)].goal, plans[&AgentId::asv(1)].goal);
+        assert_ne!(g0, g1);
+        // A move of two mini-moves east from 3 is stopped by asv_1 at column 4.
+        assert_eq!(g0, Cell::new(0, 4));
+        assert_eq!(
+            g1,
+            Cell::new(0, 7),
+            "asv_1 turns away from the claimed cell"
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn consensus_goals_are_water_distinct_and_free(
+            seed in 0u64..500,
+            n in 1usize..6,
+        ) {
+            use rand::{Rng, SeedableRng};
+            let map = open(10);
+            let disk = Disk::new(2.0).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let cells = map.rows() * map.cols();
+            let importance: Vec<f32> = (0..cells).map(|_| rng.gen_range(0.0..1.0)).collect();
+            let idleness: Vec<f32> = (0..cells).map(|_| rng.gen_range(0.0..1.0)).collect();
+            let s = scene(&map, &importance, &idleness, &disk);
+            let mut fleet = BTreeMap::new();
+            while fleet.len() < n {
+                let c = Cell::new(rng.gen_range(0..10), rng.gen_range(0..10));
+                if !fleet.values().any(|&o| o == c) {
+                    fleet.insert(AgentId::asv(fleet.len() as u32), c);
+                }
+            }
+            let due: Vec<AgentId> = fleet.keys().copied().collect();
+            let plans = Greedy::new(2).consensus(&s, &fleet, &due, &[]);
+            prop_assert_eq!(plans.len(), n);
+            let goals: Vec<Cell> = plans.values().map(|p| p.goal).collect();
+            for (a, p) in &plans {
+                prop_assert!(map.is_water(p.goal));
+                // Never another vehicle's cell.
+                for (b, &c) in &fleet {
+                    if b != a {
+                        prop_assert_ne!(p.goal, c);
+                    }
+                }
+            }
+            let mut uniq = goals.clone();
+            uniq.sort();
+            uniq.dedup();
+            prop_assert_eq!(uniq.len(), goals.len(), "two vehicles target one cell");
+        }
+    }
+}
