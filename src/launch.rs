@@ -145,12 +145,10 @@ impl LaunchPlan {
             .context("loading the map")?;
         let roster = params.roster()?;
         // Refused here, before any node starts, rather than by world_sim once the others run.
-        if !roster.external.is_empty() && file.lockstep("world_sim", "/") {
-            bail!(
-                "world_sim: parameter `external_vehicles` = {:?}: a real vehicle cannot run in lockstep: set lockstep: false (with use_sim_time: false for wall time)",
-                params.world.external_vehicles
-            );
-        }
+        params
+            .world
+            .check_lockstep(file.lockstep("world_sim", "/"))
+            .map_err(|e| anyhow!("world_sim: {e}"))?;
         Ok(LaunchPlan {
             file,
             params,

@@ -36,7 +36,7 @@ use hetpatrol_estimator::{
 };
 use hetpatrol_grid::{GridMap, LoadedMap, VisitedMask};
 use hetpatrol_monitor::Trails;
-use hetpatrol_protocol::{AgentId, Reject, Roster};
+use hetpatrol_protocol::{AgentId, GuideMap, Reject, Roster};
 use hetpatrol_world::{Event, World, WorldConfig, WorldInput, WorldNode, WorldOutput};
 
 use crate::FleetParams;
@@ -317,12 +317,13 @@ impl HeadlessBus {
                 );
                 self.world
                     .handle(WorldInput::Estimate(stamp), &mut self.world_out);
+                let (map, field) = (GuideMap::Estimate, &mean[..]);
                 for a in self.asvs.iter_mut().filter(|a| a.guided()) {
-                    a.handle(AsvInput::Estimate { stamp, field: mean }, &mut self.asv_out);
+                    a.handle(AsvInput::Guidance { map, stamp, field }, &mut self.asv_out);
                 }
                 for d in self.drones.iter_mut().filter(|d| d.guided()) {
                     d.handle(
-                        DroneInput::Estimate { stamp, field: mean },
+                        DroneInput::Guidance { map, stamp, field },
                         &mut self.drone_out,
                     );
                 }
@@ -333,14 +334,17 @@ impl HeadlessBus {
                 CoordinatorOutput::Idleness(stamp) => {
                     self.world
                         .handle(WorldInput::Idleness(stamp), &mut self.world_out);
-                    let idleness = self.coordinator.idleness();
+                    let (idleness, map) = (self.coordinator.idleness(), GuideMap::Idleness);
                     for a in self.asvs.iter_mut().filter(|a| a.guided()) {
                         let field = idleness.asv();
-                        a.handle(AsvInput::Idleness { stamp, field }, &mut self.asv_out);
+                        a.handle(AsvInput::Guidance { map, stamp, field }, &mut self.asv_out);
                     }
                     for d in self.drones.iter_mut().filter(|d| d.guided()) {
                         let field = idleness.total();
-                        d.handle(DroneInput::Idleness { stamp, field }, &mut self.drone_out);
+                        d.handle(
+                            DroneInput::Guidance { map, stamp, field },
+                            &mut self.drone_out,
+                        );
                     }
                 }
                 CoordinatorOutput::Rejected(r) => self.reject("coordinator", r),

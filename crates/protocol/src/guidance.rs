@@ -52,11 +52,37 @@ pub enum GuideMap {
     Idleness,
 }
 
-/// The latest estimate and idleness map, by stamp.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The latest estimate and idleness map, by stamp: until the first of each comes, the fresh
+/// state (estimate 0, idleness 1 on water).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Guidance {
-    estimate: Option<(Stamp, Vec<f32>)>,
-    idleness: Option<(Stamp, Vec<f32>)>,
+    estimate: Held,
+    idleness: Held,
+    /// Idleness of the fresh state: 1 on water, 0 on land.
+    fresh: Vec<f32>,
+}
+
+/// One map and the stamp of the state it describes (`None`: the fresh state).
+#[derive(Clone, Debug, PartialEq)]
+struct Held {
+    stamp: Option<Stamp>,
+    field: Vec<f32>,
+}
+
+impl Held {
+    /// Keeps `field` unless a newer map is held.
+    fn keep(&mut self, stamp: Stamp, field: &[f32]) {
+        if self.stamp.is_some_and(|s| s > stamp) {
+            return;
+        }
+        self.stamp = Some(stamp);
+        self.field.clear();
+        self.field.extend_from_slice(field);
+    }
+
+    fn of(&self, stamp: Stamp) -> bool {
+        self.stamp.is_some_and(|s| s >= stamp)
+    }
 }
 
 fn check(field: &[f32], cells: usize, what: &str) -> Result<(), Reject> {
@@ -76,90 +102,53 @@ fn check(field: &[f32], cells: usize, what: &str) -> Result<(), Reject> {
 }
 
 impl Guidance {
-    /// No maps yet.
-    pub fn new() -> Guidance {
-        Guidance::default()
+    /// The fresh state over a map whose cells are water where `water` is true (row-major).
+    pub fn new(water: &[bool]) -> Guidance {
+        let fresh: Vec<f32> = water.iter().map(|&w| f32::from(u8::from(w))).collect();
+        Guidance {
+            estimate: Held {
+                stamp: None,
+                field: vec![0.0; water.len()],
+            },
+            idleness: Held {
+                stamp: None,
+                field: fresh.clone(),
+            },
+            fresh,
+        }
     }
 
-    /// Forgets both maps (a new episode).
+    /// Back to the fresh state (a new episode).
     pub fn reset(&mut self) {
-        self.estimate = None;
-        self.idleness = None;
+        self.estimate.stamp = None;
+        self.estimate.field.fill(0.0);
+        self.idleness.stamp = None;
+        self.idleness.field.clone_from(&self.fresh);
     }
 
-    /// Takes the estimate of `stamp` (row-major, `cells` long, finite, ≥ 0); an older one
-    /// than held is ignored.
+    /// Takes the map `which` of state `stamp` (row-major, as many cells as the map, finite,
+    /// ≥ 0); one older than the map held is ignored.
     ///
     /// # Errors
     /// A map of the wrong size or with bad values, which is not kept.
-    pub fn estimate(&mut self, stamp: Stamp, field: &[f32], cells: usize) -> Result<(), Reject> {
-        check(field, cells, "the estimate")?;
-        Self::keep(&mut self.estimate, stamp, field);
+    pub fn take(&mut self, which: GuideMap, stamp: Stamp, field: &[f32]) -> Result<(), Reject> {
+        let (held, what) = match which {
+            GuideMap::Estimate => (&mut self.estimate, "the estimate"),
+            GuideMap::Idleness => (&mut self.idleness, "the idleness map"),
+        };
+        check(field, self.fresh.len(), what)?;
+        held.keep(stamp, field);
         Ok(())
-    }
-
-    /// Takes the idleness map of `stamp` (values in [0, 1] expected; checked as the estimate).
-    ///
-    /// # Errors
-    /// As [`Guidance::estimate`].
-    pub fn idleness(&mut self, stamp: Stamp, field: &[f32], cells: usize) -> Result<(), Reject> {
-        check(field, cells, "the idleness map")?;
-        Self::keep(&mut self.idleness, stamp, field);
-        Ok(())
-    }
-
-    /// [`Guidance::estimate`] or [`Guidance::idleness`], as `which` says.
-    ///
-    /// # Errors
-    /// As [`Guidance::estimate`].
-    pub fn take(
-        &mut self,
-        which: GuideMap,
-        stamp: Stamp,
-        field: &[f32],
-        cells: usize,
-    ) -> Result<(), Reject> {
-        match which {
-            GuideMap::Estimate => self.estimate(stamp, field, cells),
-            GuideMap::Idleness => self.idleness(stamp, field, cells),
-        }
-    }
-
-    fn keep(slot: &mut Option<(Stamp, Vec<f32>)>, stamp: Stamp, field: &[f32]) {
-        if slot.as_ref().is_some_and(|(s, _)| *s > stamp) {
-            return;
-        }
-        match slot {
-            Some((s, v)) => {
-                *s = stamp;
-                v.clear();
-                v.extend_from_slice(field);
-            }
-            None => *slot = Some((stamp, field.to_vec())),
-        }
     }
 
     /// Whether both maps of state `stamp` are in (lockstep), or, free running, any maps.
     pub fn ready(&self, stamp: Stamp, lockstep: bool) -> bool {
-        if !lockstep {
-            return true;
-        }
-        let of = |m: &Option<(Stamp, Vec<f32>)>| m.as_ref().is_some_and(|(s, _)| *s >= stamp);
-        of(&self.estimate) && of(&self.idleness)
+        !lockstep || (self.estimate.of(stamp) && self.idleness.of(stamp))
     }
 
-    /// The estimate and idleness to plan on, over `water` (true on water): the held maps, or
-    /// the fresh state (estimate 0, idleness 1 on water) for those not heard yet.
-    pub fn maps(&self, water: &[bool]) -> (Vec<f32>, Vec<f32>) {
-        let estimate = match &self.estimate {
-            Some((_, v)) => v.clone(),
-            None => vec![0.0; water.len()],
-        };
-        let idleness = match &self.idleness {
-            Some((_, v)) => v.clone(),
-            None => water.iter().map(|&w| f32::from(u8::from(w))).collect(),
-        };
-        (estimate, idleness)
+    /// The estimate and the idleness map to plan on.
+    pub fn maps(&self) -> (&[f32], &[f32]) {
+        (&self.estimate.field, &self.idleness.field)
     }
 }
 
@@ -169,41 +158,47 @@ mod tests {
 
     #[test]
     fn lockstep_waits_for_both_maps_of_the_state() {
-        let mut g = Guidance::new();
+        let mut g = Guidance::new(&[true, false]);
         let t = Stamp::from_secs_f64(10.0);
         assert!(g.ready(t, false), "free running never waits");
         assert!(!g.ready(t, true));
-        g.estimate(t, &[0.5, 0.0], 2).unwrap();
+        g.take(GuideMap::Estimate, t, &[0.5, 0.0]).unwrap();
         assert!(!g.ready(t, true));
-        g.idleness(Stamp::from_secs_f64(5.0), &[1.0, 1.0], 2)
+        g.take(GuideMap::Idleness, Stamp::from_secs_f64(5.0), &[1.0, 1.0])
             .unwrap();
         assert!(
             !g.ready(t, true),
             "an older idleness map is not this state's"
         );
-        g.idleness(t, &[0.2, 1.0], 2).unwrap();
+        g.take(GuideMap::Idleness, t, &[0.2, 1.0]).unwrap();
         assert!(g.ready(t, true));
         // An older map never replaces a newer one.
-        g.estimate(Stamp::from_secs_f64(1.0), &[9.0, 9.0], 2)
+        g.take(GuideMap::Estimate, Stamp::from_secs_f64(1.0), &[9.0, 9.0])
             .unwrap();
-        assert_eq!(g.maps(&[true, false]).0, vec![0.5, 0.0]);
+        assert_eq!(g.maps().0, &[0.5, 0.0]);
+        // A new episode starts fresh again.
+        g.reset();
+        assert!(!g.ready(Stamp::ZERO, true));
+        assert_eq!(g.maps(), (&[0.0, 0.0][..], &[1.0, 0.0][..]));
     }
 
     #[test]
     fn bad_maps_are_refused_and_not_kept() {
-        let mut g = Guidance::new();
+        let mut g = Guidance::new(&[true, false]);
         let t = Stamp::ZERO;
         assert_eq!(
-            g.estimate(t, &[0.0], 2).unwrap_err().kind,
+            g.take(GuideMap::Estimate, t, &[0.0]).unwrap_err().kind,
             RejectKind::Malformed
         );
         assert_eq!(
-            g.idleness(t, &[f32::NAN, 0.0], 2).unwrap_err().kind,
+            g.take(GuideMap::Idleness, t, &[f32::NAN, 0.0])
+                .unwrap_err()
+                .kind,
             RejectKind::OutOfRange
         );
         assert_eq!(
-            g.maps(&[true, false]),
-            (vec![0.0, 0.0], vec![1.0, 0.0]),
+            g.maps(),
+            (&[0.0, 0.0][..], &[1.0, 0.0][..]),
             "the fresh state until real maps come"
         );
     }

@@ -67,18 +67,14 @@ pub enum AsvInput<'a> {
     /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
     /// against it ([`PoseGate`]).
     Time(Stamp),
-    /// The importance estimate of a state (row-major; guided planners).
-    Estimate {
+    /// A map of a state for guided planners (row-major): the importance estimate, or the
+    /// ASV idleness map `w_A`.
+    Guidance {
+        /// Which.
+        map: GuideMap,
         /// The state.
         stamp: Stamp,
-        /// ω̂.
-        field: &'a [f32],
-    },
-    /// The ASV idleness map of a state (row-major; guided planners).
-    Idleness {
-        /// The state.
-        stamp: Stamp,
-        /// `w_A`.
+        /// The values.
         field: &'a [f32],
     },
 }
@@ -151,7 +147,7 @@ impl AsvNode {
             .unwrap_or_else(|_| unreachable!("a zero radius is valid"));
         AsvNode {
             greedy,
-            guidance: Guidance::new(),
+            guidance: Guidance::new(loaded.map.water_mask()),
             disk,
             pending: None,
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
@@ -286,11 +282,13 @@ impl AsvNode {
                     out.push(AsvOutput::Claim(c));
                 }
             }
-            AsvInput::Estimate { stamp, field } => {
-                self.guide(GuideMap::Estimate, stamp, field, out)
-            }
-            AsvInput::Idleness { stamp, field } => {
-                self.guide(GuideMap::Idleness, stamp, field, out)
+            AsvInput::Guidance { map, stamp, field } => {
+                if self.guided() {
+                    match self.guidance.take(map, stamp, field) {
+                        Ok(()) => self.decide_guided(out),
+                        Err(r) => out.push(AsvOutput::Rejected(r)),
+                    }
+                }
             }
         }
     }
@@ -320,18 +318,6 @@ impl AsvNode {
         out.push(AsvOutput::Claim(claim));
     }
 
-    /// Takes a guidance map (guided planners only) and decides if that completes a state.
-    fn guide(&mut self, which: GuideMap, stamp: Stamp, field: &[f32], out: &mut Vec<AsvOutput>) {
-        if !self.guided() {
-            return;
-        }
-        let cells = self.loaded.map.rows() * self.loaded.map.cols();
-        match self.guidance.take(which, stamp, field, cells) {
-            Ok(()) => self.decide_guided(out),
-            Err(r) => out.push(AsvOutput::Rejected(r)),
-        }
-    }
-
     /// The guided decision of the pending pose, once its state's maps are in.
     fn decide_guided(&mut self, out: &mut Vec<AsvOutput>) {
         let (Some(greedy), Some((p, _))) = (self.greedy, self.pending.as_ref()) else {
@@ -344,11 +330,11 @@ impl AsvNode {
             return;
         };
         let map = &self.loaded.map;
-        let (importance, idleness) = self.guidance.maps(map.water_mask());
+        let (importance, idleness) = self.guidance.maps();
         let scene = Scene {
             map,
-            importance: &importance,
-            idleness: &idleness,
+            importance,
+            idleness,
             disk: &self.disk,
             tau: self.cfg.rewards.forgetting_factor as f32,
             lambda: self.cfg.rewards.min_information_importance,
@@ -503,7 +489,8 @@ mod tests {
         importance[5 * 10 + 4] = 5.0; // between the two
         let idleness = vec![1.0f32; 100];
         n.handle(
-            AsvInput::Estimate {
+            AsvInput::Guidance {
+                map: GuideMap::Estimate,
                 stamp: t,
                 field: &importance,
             },
@@ -511,7 +498,8 @@ mod tests {
         );
         assert!(goals(&out).is_empty(), "the idleness map is still missing");
         n.handle(
-            AsvInput::Idleness {
+            AsvInput::Guidance {
+                map: GuideMap::Idleness,
                 stamp: t,
                 field: &idleness,
             },
@@ -538,7 +526,8 @@ mod tests {
         // A map of the wrong size is refused, not used.
         out.clear();
         n.handle(
-            AsvInput::Estimate {
+            AsvInput::Guidance {
+                map: GuideMap::Estimate,
                 stamp: t,
                 field: &[0.0; 3],
             },

@@ -23,7 +23,7 @@ use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
 use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, RewardModel};
+use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
@@ -38,8 +38,8 @@ enum In {
     Claim(GoalClaim),
     Vehicle(VehicleMsg),
     Time(TimeMsg),
-    Estimate(Image),
-    Idleness(Image),
+    /// A guidance map's image.
+    Guide(GuideMap, Image),
 }
 
 /// The agent of a node's namespace token (`asv_3`), which must be of `kind`.
@@ -117,8 +117,8 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     };
     let mut inputs = Inputs::new();
     if let Some((e, i)) = &guidance {
-        inputs.add(e, In::Estimate);
-        inputs.add(i, In::Idleness);
+        inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
+        inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));
     }
     inputs.add(&tf, In::Tf);
     inputs.add(&claims, In::Claim);
@@ -134,8 +134,10 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
             Incoming::Msg(In::Time(_)) => topics::LOCKSTEP_TICK.name,
-            Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
-            Incoming::Msg(In::Idleness(_)) => topics::ASV_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Guide(GuideMap::Estimate, _)) => {
+                topics::IMPORTANCE_ESTIMATE_IMAGE.name
+            }
+            Incoming::Msg(In::Guide(GuideMap::Idleness, _)) => topics::ASV_IDLENESS_IMAGE.name,
             _ => "(clock)",
         };
         match item {
@@ -166,19 +168,10 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok(t) => core.handle(AsvInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
-            Incoming::Msg(In::Estimate(img)) => match cv::field_from_image(&map, &img) {
+            Incoming::Msg(In::Guide(which, img)) => match cv::field_from_image(&map, &img) {
                 Ok((stamp, field)) => core.handle(
-                    AsvInput::Estimate {
-                        stamp,
-                        field: &field,
-                    },
-                    &mut out,
-                ),
-                Err(r) => rejects.refuse(&name, from, &r),
-            },
-            Incoming::Msg(In::Idleness(img)) => match cv::field_from_image(&map, &img) {
-                Ok((stamp, field)) => core.handle(
-                    AsvInput::Idleness {
+                    AsvInput::Guidance {
+                        map: which,
                         stamp,
                         field: &field,
                     },

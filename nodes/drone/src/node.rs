@@ -57,18 +57,14 @@ pub enum DroneInput<'a> {
     /// The fleet's time: lockstep ticks, `/clock`, or the wall clock. Poses are checked
     /// against it ([`PoseGate`]).
     Time(Stamp),
-    /// The importance estimate of a state (row-major; guided planners).
-    Estimate {
+    /// A map of a state for guided planners (row-major): the importance estimate, or the
+    /// total idleness map `w_T`.
+    Guidance {
+        /// Which.
+        map: GuideMap,
         /// The state.
         stamp: Stamp,
-        /// ω̂.
-        field: &'a [f32],
-    },
-    /// The total idleness map of a state (row-major; guided planners).
-    Idleness {
-        /// The state.
-        stamp: Stamp,
-        /// `w_T`.
+        /// The values.
         field: &'a [f32],
     },
 }
@@ -122,7 +118,7 @@ impl DroneNode {
         };
         DroneNode {
             seeker: (params.planner == DronePlanner::Idleness).then_some(IdlenessSeeker),
-            guidance: Guidance::new(),
+            guidance: Guidance::new(loaded.map.water_mask()),
             pending: None,
             claims: BTreeMap::new(),
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
@@ -222,11 +218,13 @@ impl DroneNode {
                     self.claims.insert(c.agent, c.cell);
                 }
             }
-            DroneInput::Estimate { stamp, field } => {
-                self.guide(GuideMap::Estimate, stamp, field, out)
-            }
-            DroneInput::Idleness { stamp, field } => {
-                self.guide(GuideMap::Idleness, stamp, field, out)
+            DroneInput::Guidance { map, stamp, field } => {
+                if self.guided() {
+                    match self.guidance.take(map, stamp, field) {
+                        Ok(()) => self.decide_guided(out),
+                        Err(r) => out.push(DroneOutput::Rejected(r)),
+                    }
+                }
             }
             DroneInput::Wall(t) => {
                 if let Some(c) = self.helm.wall(t) {
@@ -314,18 +312,6 @@ impl DroneNode {
         out.push(DroneOutput::Claim(claim));
     }
 
-    /// Takes a guidance map (guided planners only) and decides if that completes a state.
-    fn guide(&mut self, which: GuideMap, stamp: Stamp, field: &[f32], out: &mut Vec<DroneOutput>) {
-        if !self.guided() {
-            return;
-        }
-        let cells = self.loaded.map.rows() * self.loaded.map.cols();
-        match self.guidance.take(which, stamp, field, cells) {
-            Ok(()) => self.decide_guided(out),
-            Err(r) => out.push(DroneOutput::Rejected(r)),
-        }
-    }
-
     /// The guided decision of the pending pose, once its state's maps are in.
     fn decide_guided(&mut self, out: &mut Vec<DroneOutput>) {
         let (Some(seeker), Some(p)) = (self.seeker, self.pending) else {
@@ -336,11 +322,11 @@ impl DroneNode {
         }
         self.pending = None;
         let map = &self.loaded.map;
-        let (importance, idleness) = self.guidance.maps(map.water_mask());
+        let (importance, idleness) = self.guidance.maps();
         let sky = Sky {
             map,
-            idleness: &idleness,
-            importance: &importance,
+            idleness,
+            importance,
             lambda: self.cfg.rewards.min_information_importance,
             side: self.cfg.side,
         };

@@ -20,7 +20,7 @@ use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, GoalClaim};
 use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentKind, RewardModel};
+use hetpatrol_protocol::{AgentKind, GuideMap, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
@@ -35,8 +35,8 @@ enum In {
     Tf(TFMessage),
     Vehicle(VehicleMsg),
     Time(TimeMsg),
-    Estimate(Image),
-    Idleness(Image),
+    /// A guidance map's image.
+    Guide(GuideMap, Image),
     Claim(GoalClaim),
 }
 
@@ -110,8 +110,8 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     };
     let mut inputs = Inputs::new();
     if let Some((e, i, c)) = &guidance {
-        inputs.add(e, In::Estimate);
-        inputs.add(i, In::Idleness);
+        inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
+        inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));
         inputs.add(c, In::Claim);
     }
     inputs.add(&captures, In::Capture);
@@ -124,8 +124,10 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     inputs.run(&setup.shutdown, |item| {
         // Which topic a refusal by the core is about.
         let from = match &item {
-            Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
-            Incoming::Msg(In::Idleness(_)) => topics::TOTAL_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Guide(GuideMap::Estimate, _)) => {
+                topics::IMPORTANCE_ESTIMATE_IMAGE.name
+            }
+            Incoming::Msg(In::Guide(GuideMap::Idleness, _)) => topics::TOTAL_IDLENESS_IMAGE.name,
             Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
@@ -159,25 +161,16 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok(t) => core.handle(DroneInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
-            Incoming::Msg(In::Estimate(img)) => match cv::field_from_image(&map, &img) {
+            Incoming::Msg(In::Guide(which, img)) => match cv::field_from_image(&map, &img) {
                 Ok((stamp, field)) => core.handle(
-                    DroneInput::Estimate {
+                    DroneInput::Guidance {
+                        map: which,
                         stamp,
                         field: &field,
                     },
                     &mut out,
                 ),
-                Err(r) => rejects.refuse(&name, topics::IMPORTANCE_ESTIMATE_IMAGE.name, &r),
-            },
-            Incoming::Msg(In::Idleness(img)) => match cv::field_from_image(&map, &img) {
-                Ok((stamp, field)) => core.handle(
-                    DroneInput::Idleness {
-                        stamp,
-                        field: &field,
-                    },
-                    &mut out,
-                ),
-                Err(r) => rejects.refuse(&name, topics::TOTAL_IDLENESS_IMAGE.name, &r),
+                Err(r) => rejects.refuse(&name, from, &r),
             },
             Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
                 Ok(c) => core.handle(DroneInput::Claim(&c), &mut out),

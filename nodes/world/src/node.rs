@@ -188,14 +188,7 @@ impl WorldNode {
         use hetpatrol_params::{Invalid, Validate};
         params.validate()?;
         let roster = params.roster()?;
-        if cfg.lockstep && !roster.external.is_empty() {
-            return Err(Invalid::new(
-                "external_vehicles",
-                format!("{:?}", params.external_vehicles),
-                "a real vehicle cannot run in lockstep: set lockstep: false (with use_sim_time: false for wall time)",
-            )
-            .into());
-        }
+        params.check_lockstep(cfg.lockstep)?;
         if !(cfg.rtf.is_finite() && cfg.rtf >= 0.0) || (!cfg.lockstep && cfg.rtf <= 0.0) {
             return Err(Invalid::new(
                 "rtf",

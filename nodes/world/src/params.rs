@@ -121,6 +121,21 @@ impl WorldParams {
         roster.external = external;
         Ok(roster)
     }
+
+    /// Refuses real vehicles in deterministic mode, which would wait for them by the state.
+    ///
+    /// # Errors
+    /// [`Invalid`] naming `external_vehicles` when `lockstep` is on and the list is not empty.
+    pub fn check_lockstep(&self, lockstep: bool) -> Result<(), Invalid> {
+        if lockstep && !self.external_vehicles.is_empty() {
+            return Err(Invalid::new(
+                "external_vehicles",
+                format!("{:?}", self.external_vehicles),
+                "a real vehicle cannot run in lockstep: set lockstep: false (with use_sim_time: false for wall time)",
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Validate for WorldParams {
