@@ -50,7 +50,7 @@ fn spread(map: &hetpatrol_grid::GridMap, n: usize, offset: usize) -> String {
     let cells: Vec<String> = (0..n)
         .map(|k| {
             let c = w[(offset + k * w.len() / n.max(1)) % w.len()];
-            format!("[{}, {}]", c.row, c.col)
+            format!("{}, {}", c.row, c.col)
         })
         .collect();
     format!("[{}]", cells.join(", "))

@@ -1,4 +1,4 @@
-//! Decision time of the guided planners (figures, not tests), one thread.
+//! Decision time of the guided planners (greedy, mcts, the drone's idleness seeker) (figures, not tests), one thread.
 //!
 //! ```text
 //! cargo run --release --example planner_bench [-- DECISIONS]
@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use anyhow::Result;
-use hetpatrol_asv::{Claimed, Greedy, Scene};
+use hetpatrol_asv::{Claimed, Greedy, Mcts, PathPlanner, Scene};
 use hetpatrol_drone::{IdlenessSeeker, Sky};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{Disk, MapSource};
@@ -48,6 +48,8 @@ fn main() -> Result<()> {
     let disk = Disk::new(rewards.influence_radius)?;
     let kin = params.world.kinematics();
     let (mut one, mut consensus, mut deep, mut seeker) = (vec![], vec![], vec![], vec![]);
+    let (mut uct, mut uct_consensus) = (vec![], vec![]);
+    let mcts = Mcts::new(params.asv.mcts_depth, params.asv.mcts_rollouts);
     for _ in 0..decisions {
         fleet.step()?;
         let importance = fleet.estimate().mean.clone();
@@ -77,6 +79,9 @@ fn main() -> Result<()> {
             let t = Instant::now();
             std::hint::black_box(Greedy::new(3).plan(&scene, c, &nobody, &others));
             deep.push(t.elapsed().as_secs_f64() * 1e6);
+            let t = Instant::now();
+            std::hint::black_box(mcts.plan(&scene, c, &nobody, &others));
+            uct.push(t.elapsed().as_secs_f64() * 1e6);
         }
         let fleet_cells: BTreeMap<AgentId, _> = asvs
             .iter()
@@ -87,6 +92,9 @@ fn main() -> Result<()> {
         let t = Instant::now();
         std::hint::black_box(Greedy::new(2).consensus(&scene, &fleet_cells, &due, &[]));
         consensus.push(t.elapsed().as_secs_f64() * 1e6);
+        let t = Instant::now();
+        std::hint::black_box(mcts.consensus(&scene, &fleet_cells, &due, &[]));
+        uct_consensus.push(t.elapsed().as_secs_f64() * 1e6);
         let sky = Sky {
             map: &map,
             idleness: &total,
@@ -107,6 +115,16 @@ fn main() -> Result<()> {
     row(
         "greedy consensus of 4 ASVs, horizon 2 (what each ASV node runs)",
         consensus,
+    );
+    let uct_name = format!(
+        "mcts, depth {}, {} rollouts, one ASV",
+        mcts.depth(),
+        mcts.rollouts()
+    );
+    row(&uct_name, uct);
+    row(
+        "mcts consensus of 4 ASVs (what each ASV node runs)",
+        uct_consensus,
     );
     row("drone idleness seeker", seeker);
     Ok(())

@@ -27,13 +27,16 @@ world_sim:
     # grid's cells are this size.
     cell_size_m: 170.0
     seed: 0
-    # Starts as [row, col] on the embedded lake (109×45 cells of 170 m), in its wide southern
-    # basin like the thesis fleet; a start on land moves to the nearest free water cell.
-    asv_starts: [[60, 17], [68, 24], [61, 28], [53, 24]]
-    drone_starts: [[30, 12]]
+    # Starts as row, col pairs, flat (ROS 2 parameters hold no arrays of arrays): on the
+    # embedded lake (109×45 cells of 170 m), in its wide southern basin like the thesis
+    # fleet; a start on land moves to the nearest free water cell. drone_starts: [] (or
+    # -p world_sim:drone_starts:=[]) makes an ASV-only fleet.
+    asv_starts: [60, 17, 68, 24, 61, 28, 53, 24]
+    drone_starts: [30, 12]
     # Real vehicles among the starts' (asv_k, drone_k): not simulated, their poses and
-    # samples come from outside (needs lockstep: false).
-    external_vehicles: []
+    # samples come from outside (needs lockstep: false). None by default; an empty list is
+    # left out because rcl gives `[]` no type.
+    # external_vehicles: [asv_2]
     # One-cell mini-moves per ASV move.
     movement_length: 2
     # ASV speed in m/s: 6 km/h. One thesis time unit (an ASV cell) is cell_size_m / this.
@@ -51,10 +54,15 @@ world_sim:
 
 asv:
   ros__parameters:
-    # random: the thesis's non-redundant mover | greedy: reward-greedy on the importance
-    # estimate (eq. 4), looking `horizon` moves ahead, in consensus with the other ASVs.
+    # random: the thesis's non-redundant mover | lawnmower: a back-and-forth sweep, lanes
+    # `lane` cells apart | greedy: reward-greedy on the importance estimate (eq. 4), looking
+    # `horizon` moves ahead | mcts: UCT on the same reward, `mcts_depth` moves deep with
+    # `mcts_rollouts` iterations. The guided ones (greedy, mcts) plan in consensus.
     planner: random
     horizon: 2
+    mcts_depth: 10
+    mcts_rollouts: 100
+    lane: 4
     # Cells checked ahead along the heading (twice the move, as the thesis datasets).
     lookahead: 4
     # sim: simulated by world_sim | ros: a vehicle on <ns>/pose or <ns>/fix and <ns>/goal |

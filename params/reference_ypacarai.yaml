@@ -27,12 +27,14 @@ world_sim:
     # grid's cells are this size.
     cell_size_m: 170.0
     seed: 0
-    # The thesis's starts as [row, col] on the reference grid.
-    asv_starts: [[42, 32], [50, 40], [43, 44], [35, 45]]
-    drone_starts: [[16, 24]]
+    # The thesis's starts on the reference grid, as flat row, col pairs (ROS 2 parameters
+    # hold no arrays of arrays).
+    asv_starts: [42, 32, 50, 40, 43, 44, 35, 45]
+    drone_starts: [16, 24]
     # Real vehicles among the starts' (asv_k, drone_k): not simulated, their poses and
-    # samples come from outside (needs lockstep: false).
-    external_vehicles: []
+    # samples come from outside (needs lockstep: false). None by default; an empty list is
+    # left out because rcl gives `[]` no type.
+    # external_vehicles: [asv_2]
     # One-cell mini-moves per ASV move.
     movement_length: 2
     # ASV speed in m/s: 6 km/h. One thesis time unit (an ASV cell) is cell_size_m / this.
@@ -50,10 +52,15 @@ world_sim:
 
 asv:
   ros__parameters:
-    # random: the thesis's non-redundant mover | greedy: reward-greedy on the importance
-    # estimate (eq. 4), looking `horizon` moves ahead, in consensus with the other ASVs.
+    # random: the thesis's non-redundant mover | lawnmower: a back-and-forth sweep, lanes
+    # `lane` cells apart | greedy: reward-greedy on the importance estimate (eq. 4), looking
+    # `horizon` moves ahead | mcts: UCT on the same reward, `mcts_depth` moves deep with
+    # `mcts_rollouts` iterations. The guided ones (greedy, mcts) plan in consensus.
     planner: random
     horizon: 2
+    mcts_depth: 10
+    mcts_rollouts: 100
+    lane: 4
     # Cells checked ahead along the heading (twice the move, as the thesis datasets).
     lookahead: 4
     # sim: simulated by world_sim | ros: a vehicle on <ns>/pose or <ns>/fix and <ns>/goal |

@@ -47,14 +47,15 @@ pub enum TruthTest {
 pub struct PatrolArgs {
     #[command(flatten)]
     fleet: ScenarioArgs,
-    /// ASV planners to compare (comma-separated): random, greedy.
+    /// ASV planners to compare (comma-separated): random, lawnmower, greedy, mcts.
     #[arg(long, value_delimiter = ',', default_value = "random,greedy")]
     asv_planners: Vec<String>,
     /// Drone planners to compare (comma-separated): random, idleness.
     #[arg(long, value_delimiter = ',', default_value = "random,idleness")]
     drone_planners: Vec<String>,
     /// The estimate the fleet makes and guided planners read: miopic, knn, gp, vae, auto or a
-    /// weights file (default: the params' `estimator`).
+    /// weights file (default: the params' `estimator`); or `truth`, an oracle: the planners
+    /// read the ground truth while the fleet's own estimate (the figures' W_RMSE) is miopic.
     #[arg(long)]
     estimator: Option<String>,
     /// Episodes per pair.
@@ -76,6 +77,9 @@ pub struct PatrolArgs {
     #[arg(long)]
     plot: Option<PathBuf>,
 }
+
+/// `--estimator truth`: the planners read the ground truth.
+const TRUTH: &str = "truth";
 
 /// How many times `frames` events an episode may run to reach the random fleet's sim time.
 pub const MAX_EVENTS_PER_FRAME: usize = 50;
@@ -173,6 +177,17 @@ pub struct Protocol {
     pub fleet: String,
     /// The estimator the fleet runs.
     pub estimator: String,
+    /// What the guided planners read: `estimate` (the fleet's) or `truth` (the oracle).
+    pub guidance: String,
+    /// `min_information_importance` λ, which the coordinator pays and the guided planners
+    /// score with.
+    pub lambda: f64,
+    /// Greedy look-ahead, moves.
+    pub horizon: u32,
+    /// MCTS depth.
+    pub mcts_depth: u32,
+    /// MCTS iterations per decision.
+    pub mcts_rollouts: u32,
     /// The ground truth.
     pub test: TruthTest,
     /// Episodes per pair.
@@ -278,7 +293,12 @@ fn run_pair(
     (0..a.episodes as u64)
         .into_par_iter()
         .map_init(
-            || HeadlessBus::new(loaded.clone(), params, a.seed).map(|(f, _)| f),
+            || {
+                HeadlessBus::new(loaded.clone(), params, a.seed).map(|(mut f, _)| {
+                    f.guide_with_truth(a.estimator.as_deref() == Some(TRUTH));
+                    f
+                })
+            },
             |fleet, k| {
                 let r = match fleet {
                     Ok(f) => episode(f, a.seed + k, a.frames, until_s),
@@ -368,7 +388,10 @@ pub fn run(a: PatrolArgs) -> Result<()> {
         "no planners to compare"
     );
     let mut base = a.fleet.params()?;
-    if let Some(e) = &a.estimator {
+    let oracle = a.estimator.as_deref() == Some(TRUTH);
+    if oracle {
+        base.estimator.estimator = hetpatrol_estimator::select::EstimatorChoice::Miopic;
+    } else if let Some(e) = &a.estimator {
         base.estimator.estimator = hetpatrol_estimator::select::EstimatorChoice::parse(e)
             .with_context(|| format!("--estimator {e}"))?;
     }
@@ -410,7 +433,13 @@ pub fn run(a: PatrolArgs) -> Result<()> {
     }
     // The random fleet first: its sim times are the equal-time axis.
     bar.set_message("random+random");
-    let random_eps = run_pair(&loaded, &with(reference.0, reference.1), &a, 0.0, &bar)?;
+    // Only its sim times are used when it is not among the pairs, and random planners read
+    // no estimate: the miopic map spares computing another.
+    let mut reference_params = with(reference.0, reference.1);
+    if runs_reference {
+        reference_params.estimator.estimator = hetpatrol_estimator::select::EstimatorChoice::Miopic;
+    }
+    let random_eps = run_pair(&loaded, &reference_params, &a, 0.0, &bar)?;
     let mut times = BTreeMap::new();
     for f in std::iter::once(80).chain(labels.iter().copied()) {
         times.insert(f.to_string(), mean_time(&random_eps, f));
@@ -463,6 +492,11 @@ pub fn run(a: PatrolArgs) -> Result<()> {
             map: loaded.description.clone(),
             fleet: format!("{} ASVs + {} drones", roster.asvs, roster.drones),
             estimator: base.estimator.estimator.to_string(),
+            guidance: if oracle { "truth" } else { "estimate" }.to_owned(),
+            lambda: base.coordinator.min_information_importance,
+            horizon: base.asv.horizon,
+            mcts_depth: base.asv.mcts_depth,
+            mcts_rollouts: base.asv.mcts_rollouts,
             test: a.test,
             episodes: a.episodes,
             seed: a.seed,
@@ -493,8 +527,20 @@ pub fn run(a: PatrolArgs) -> Result<()> {
 fn print_tables(r: &Report) {
     let p = &r.protocol;
     println!(
-        "{} · {} · estimator {} · {:?} truth · {} episodes from seed {} · {} frames",
-        p.map, p.fleet, p.estimator, p.test, p.episodes, p.seed, p.frames
+        "{} · {} · estimator {} · planners read the {} · λ {} · greedy horizon {} · mcts \
+         depth {}, {} rollouts · {:?} truth · {} episodes from seed {} · {} frames",
+        p.map,
+        p.fleet,
+        p.estimator,
+        p.guidance,
+        p.lambda,
+        p.horizon,
+        p.mcts_depth,
+        p.mcts_rollouts,
+        p.test,
+        p.episodes,
+        p.seed,
+        p.frames
     );
     let last = p.points.last().map(|f| f.to_string()).unwrap_or_default();
     println!();

@@ -368,3 +368,70 @@ fn bad_input_gets_clear_errors() {
         "lockstep",
     );
 }
+
+/// `hetpatrol patrol --json` on the embedded lake: the report's schema, figures within their
+/// ranges, and the truth oracle actually steering the guided planners.
+#[test]
+fn patrol_json_reports_every_pair_and_the_oracle_steers() {
+    let patrol = |estimator: &str| -> serde_json::Value {
+        let out = hetpatrol(&[
+            "patrol",
+            "--asv-planners",
+            "lawnmower,greedy,mcts",
+            "--drone-planners",
+            "random",
+            "--episodes",
+            "2",
+            "--frames",
+            "40",
+            "--estimator",
+            estimator,
+            "--json",
+        ]);
+        assert!(out.status.success(), "{}", stderr(&out));
+        serde_json::from_str(stdout(&out).trim()).expect("one JSON object")
+    };
+    let truth = patrol("truth");
+    assert_eq!(truth["protocol"]["guidance"], "truth");
+    assert_eq!(truth["protocol"]["episodes"], 2);
+    assert_eq!(truth["protocol"]["seed"], 10_000);
+    let times = &truth["random_frame_times"];
+    assert!(
+        times["80"].as_f64().is_some() && times["40"].as_f64().is_some(),
+        "{times}"
+    );
+    for pair in ["lawnmower+random", "greedy+random", "mcts+random"] {
+        let run = &truth["runs"][pair];
+        for figure in [
+            "asv_weighted_idleness",
+            "asv_weighted_idleness_at_time",
+            "total_weighted_idleness",
+            "total_weighted_idleness_at_time",
+            "mean_idleness",
+        ] {
+            let m = run[figure]["40"]["mean"].as_f64();
+            assert!(
+                m.is_some_and(|m| (0.0..=1.0).contains(&m)),
+                "{pair} {figure}: {run}"
+            );
+        }
+        let c90 = run["coverage90_frame"]["mean"].as_f64().expect("number");
+        assert!((1.0..=41.0).contains(&c90), "{pair}: {c90}");
+        assert!(run["w_rmse_mean"]["mean"].as_f64().is_some());
+    }
+    // The lawnmower reads no map, so the oracle cannot change it; greedy reads the truth
+    // instead of the miopic map, so its paths, and the idleness they leave, differ.
+    let miopic = patrol("miopic");
+    assert_eq!(miopic["protocol"]["guidance"], "estimate");
+    let figure = |v: &serde_json::Value, pair: &str| {
+        v["runs"][pair]["asv_weighted_idleness"]["40"]["mean"].clone()
+    };
+    assert_eq!(
+        figure(&truth, "lawnmower+random"),
+        figure(&miopic, "lawnmower+random")
+    );
+    assert_ne!(
+        figure(&truth, "greedy+random"),
+        figure(&miopic, "greedy+random")
+    );
+}

@@ -50,10 +50,7 @@ fn plan(overrides: &[&str], seed: u64, events: u64) -> LaunchPlan {
 /// A lockstep that stalls then fails its test, with the nodes' warnings (the world says what
 /// it waits for) in the test's output, instead of hanging the suite.
 fn with_watchdog<T>(limit: Duration, f: impl FnOnce(&Shutdown) -> T) -> (T, bool) {
-    let _ = tracing_subscriber::fmt()
-        .with_test_writer()
-        .with_env_filter("warn")
-        .try_init();
+    hetpatrol_shell::init_test_logging("warn");
     let shutdown = Shutdown::new();
     let finished = Arc::new(AtomicBool::new(false));
     let fired = Arc::new(AtomicBool::new(false));

@@ -24,7 +24,7 @@ fn domain() -> Discovery {
 
 /// The venv's interpreter, or `None` (with a note) when `HETPATROL_ROS_PYTHON` is unset.
 fn ros_python() -> Option<PathBuf> {
-    hetpatrol_shell::init_logging("warn");
+    hetpatrol_shell::init_test_logging("warn");
     let Some(py) = std::env::var_os("HETPATROL_ROS_PYTHON") else {
         // CI runs scripts/test, which always provides the peer: a skip there would hide a
         // broken set-up.
@@ -123,6 +123,37 @@ fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
         "rclpy listener ({took:.1?} with interpreter start): {}",
         text(&out)
     );
+}
+
+/// `/rosout` carries the nodes' log: an rclpy node sends the estimator a NaN sample and reads
+/// the estimator's refusal back as an `rcl_interfaces/Log` at WARN.
+#[test]
+fn rclpy_reads_a_refusal_on_rosout() {
+    let Some(py) = ros_python() else { return };
+    let d = domain();
+    let plan = LaunchPlan::load(
+        None,
+        &[
+            "world_sim:seed:=10000".to_owned(),
+            "world_sim:real_time_factor:=100".to_owned(),
+            "estimator:estimator:=miopic".to_owned(),
+        ],
+    )
+    .unwrap();
+    let sd = Shutdown::new();
+    let fleet = {
+        let (plan, sd) = (plan.clone(), sd.clone());
+        std::thread::spawn(move || run_in_process(&plan, d, &sd, true))
+    };
+    let out = rclpy(&py, d, "rosout_probe.py", &["30".to_owned()]);
+    sd.request();
+    let _ = fleet.join();
+    assert!(out.status.success(), "rosout probe: {}", text(&out));
+    let line = String::from_utf8_lossy(&out.stdout);
+    let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+    let msg = v["refusal"]["msg"].as_str().unwrap();
+    assert!(msg.contains("water_sample"), "{v}");
+    eprintln!("rosout: {v}");
 }
 
 /// What the boat script reports.
@@ -304,4 +335,113 @@ fn a_mavros_boat_joins_a_wall_time_fleet() {
 #[test]
 fn a_plain_ros_boat_joins_a_wall_time_fleet() {
     real_boat_joins_a_wall_time_fleet("ros");
+}
+
+/// rcl itself (rclpy's YAML parser, as `ros2 run … --params-file` uses it) reads the shipped
+/// params files, and two files laid one over the other, to the values our nodes read.
+#[test]
+fn rcl_reads_the_params_files_to_the_values_the_nodes_read() {
+    use hetpatrol_fleet::FleetParams;
+    use hetpatrol_params::ParamsFile;
+    let Some(py) = ros_python() else { return };
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let later = crate::util::tmp_dir("rcl_params").join("later.yaml");
+    std::fs::write(
+        &later,
+        "/**:\n  ros__parameters:\n    influence_radius: 3.0\n\
+         asv:\n  ros__parameters:\n    planner: mcts\n    mcts_rollouts: 40\n\
+         world_sim:\n  ros__parameters:\n    asv_starts: [30, 20, 31, 21]\n    ground_truth:\n      max_peaks: 3\n",
+    )
+    .unwrap();
+    let cases = [
+        vec![root.join("params/fleet_default.yaml")],
+        vec![root.join("params/reference_ypacarai.yaml")],
+        vec![root.join("params/fleet_default.yaml"), later.clone()],
+    ];
+    let nodes = [
+        "world_sim",
+        "asv",
+        "drone_camera",
+        "coordinator",
+        "estimator",
+    ];
+    for files in &cases {
+        let args: Vec<String> = files
+            .iter()
+            .map(|f| f.display().to_string())
+            .chain(std::iter::once("--".to_owned()))
+            .chain(nodes.iter().map(|n| (*n).to_owned()))
+            .collect();
+        let out = rclpy(&py, domain(), "read_params.py", &args);
+        assert!(
+            out.status.success(),
+            "rcl refused {files:?}: {}",
+            text(&out)
+        );
+        let rcl: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+
+        let mut file = ParamsFile::load(&files[0]).unwrap();
+        for f in &files[1..] {
+            file.merge(ParamsFile::load(f).unwrap());
+        }
+        let ours = FleetParams::from_file(&file).unwrap();
+        let sections = [
+            serde_json::to_value(&ours.world).unwrap(),
+            serde_json::to_value(&ours.asv).unwrap(),
+            serde_json::to_value(&ours.drone).unwrap(),
+            serde_json::to_value(&ours.coordinator).unwrap(),
+            serde_json::to_value(&ours.estimator).unwrap(),
+        ];
+        for (node, section) in nodes.iter().zip(sections) {
+            let mut flat = serde_json::Map::new();
+            flatten("", &section, &mut flat);
+            let mut compared = 0;
+            for (name, value) in rcl[node].as_object().unwrap() {
+                let Some(mine) = flat.get(name) else {
+                    // ROS-wide names, and `/**` names this node does not declare.
+                    continue;
+                };
+                let same = match (mine.as_f64(), value.as_f64()) {
+                    (Some(a), Some(b)) => a == b,
+                    _ => mine == value,
+                };
+                assert!(same, "{files:?} {node}.{name}: ours {mine}, rcl {value}");
+                compared += 1;
+            }
+            assert!(
+                compared >= 3,
+                "{files:?} {node}: only {compared} parameters compared"
+            );
+        }
+        if files.len() == 2 {
+            assert_eq!(ours.asv.planner, hetpatrol_asv::AsvPlanner::Mcts);
+            assert_eq!(ours.world.asv_starts, vec![[30, 20], [31, 21]]);
+            assert_eq!(ours.world.ground_truth.max_peaks, 3);
+            assert_eq!(ours.coordinator.influence_radius, 3.0);
+            assert!(!ours.world.ground_truth.dynamic, "kept from the first file");
+        }
+    }
+}
+
+/// Nested maps as rcl names them: `a.b`.
+fn flatten(
+    prefix: &str,
+    v: &serde_json::Value,
+    out: &mut serde_json::Map<String, serde_json::Value>,
+) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, v) in m {
+                let name = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&name, v, out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_owned(), other.clone());
+        }
+    }
 }

@@ -147,30 +147,35 @@ fn camera_names_parse_in_any_case_and_alias() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(6))]
 
-    /// Guided planners on the embedded lake: every goal is water, and no two ASVs target one
-    /// cell or sit on one.
+    /// Every planner on the embedded lake: every goal is water and no two ASVs sit on one
+    /// cell; the guided ones (in consensus) never give two ASVs one goal.
     #[test]
-    fn guided_planners_never_command_land_or_a_taken_cell(seed in 10_000u64..11_000) {
-        let mut p = params(NoiseKind::NoNoise, false, false);
-        p.asv.planner = hetpatrol_asv::AsvPlanner::Greedy;
-        p.drone.planner = hetpatrol_drone::DronePlanner::Idleness;
-        let mut fleet = HeadlessBus::new(lake(), &p, seed).expect("fleet").0;
-        let map = fleet.map().clone();
-        for _ in 0..80 {
-            fleet.step().expect("step");
-            prop_assert!(fleet.rejects().is_empty(), "{:?}", fleet.rejects());
-            let goals: Vec<_> = fleet.planners().iter().filter_map(|a| a.goal()).map(|g| g.cell).collect();
-            for g in &goals {
-                prop_assert!(map.is_water(*g), "goal {g} on land");
+    fn planners_never_command_land_or_a_taken_cell(seed in 10_000u64..11_000) {
+        use hetpatrol_asv::AsvPlanner;
+        for planner in [AsvPlanner::Lawnmower, AsvPlanner::Greedy, AsvPlanner::Mcts] {
+            let mut p = params(NoiseKind::NoNoise, false, false);
+            p.asv.planner = planner;
+            p.drone.planner = hetpatrol_drone::DronePlanner::Idleness;
+            let mut fleet = HeadlessBus::new(lake(), &p, seed).expect("fleet").0;
+            let map = fleet.map().clone();
+            for _ in 0..80 {
+                fleet.step().expect("step");
+                prop_assert!(fleet.rejects().is_empty(), "{:?}", fleet.rejects());
+                let goals: Vec<_> = fleet.planners().iter().filter_map(|a| a.goal()).map(|g| g.cell).collect();
+                for g in &goals {
+                    prop_assert!(map.is_water(*g), "{planner:?}: goal {g} on land");
+                }
+                if planner.guided() {
+                    let mut uniq = goals.clone();
+                    uniq.sort();
+                    uniq.dedup();
+                    prop_assert_eq!(uniq.len(), goals.len(), "{:?}: two ASVs target one cell: {:?}", planner, goals);
+                }
+                let mut cells = fleet.world().asvs().to_vec();
+                cells.sort();
+                cells.dedup();
+                prop_assert_eq!(cells.len(), fleet.world().asvs().len(), "two ASVs in one cell");
             }
-            let mut uniq = goals.clone();
-            uniq.sort();
-            uniq.dedup();
-            prop_assert_eq!(uniq.len(), goals.len(), "two ASVs target one cell: {:?}", goals);
-            let mut cells = fleet.world().asvs().to_vec();
-            cells.sort();
-            cells.dedup();
-            prop_assert_eq!(cells.len(), fleet.world().asvs().len(), "two ASVs in one cell");
         }
     }
 }

@@ -19,6 +19,8 @@ per-vehicle names. This module is the one owner of topic names: nodes name a top
 | `/idleness/total` | `std_msgs/Float32MultiArray` | coordinator | map |
 | `/idleness/asv/image` | `sensor_msgs/Image` (`32FC1`, stamped twin) | coordinator | map |
 | `/idleness/total/image` | `sensor_msgs/Image` (`32FC1`, stamped twin) | coordinator | map |
+| `/idleness/asv/grid` | `nav_msgs/OccupancyGrid` | coordinator | map |
+| `/idleness/total/grid` | `nav_msgs/OccupancyGrid` | coordinator | map |
 | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | coordinator | map |
 | `/fleet/claims` | `hetpatrol_msgs/GoalClaim` | every planner (goal, promised reward; 1 s heartbeat) | command |
 | `<vehicle>/pose` | `geometry_msgs/PoseStamped` | vehicle | sensor |
@@ -414,6 +416,16 @@ pub const ASV_IDLENESS_IMAGE: Topic<Image> = Topic::global("/idleness/asv/image"
 pub const TOTAL_IDLENESS_IMAGE: Topic<Image> =
     Topic::global("/idleness/total/image", QosClass::Map);
 
+/// [`ASV_IDLENESS`] as an occupancy grid for viewing, laid out as
+/// [`IMPORTANCE_ESTIMATE_GRID`] (`round(100 × w_A)` on water, unknown on land).
+pub const ASV_IDLENESS_GRID: Topic<OccupancyGrid> =
+    Topic::global("/idleness/asv/grid", QosClass::Map);
+
+/// [`TOTAL_IDLENESS`] as an occupancy grid for viewing, laid out as
+/// [`IMPORTANCE_ESTIMATE_GRID`].
+pub const TOTAL_IDLENESS_GRID: Topic<OccupancyGrid> =
+    Topic::global("/idleness/total/grid", QosClass::Map);
+
 /// Fleet metrics after every event ([`FleetMetrics`]). Published by the coordinator.
 pub const FLEET_METRICS: Topic<FleetMetrics> = Topic::global("/fleet/metrics", QosClass::Map);
 
@@ -476,6 +488,8 @@ pub const ALL: &[TopicSpec] = &[
     TOTAL_IDLENESS.spec(),
     ASV_IDLENESS_IMAGE.spec(),
     TOTAL_IDLENESS_IMAGE.spec(),
+    ASV_IDLENESS_GRID.spec(),
+    TOTAL_IDLENESS_GRID.spec(),
     FLEET_METRICS.spec(),
     FLEET_CLAIMS.spec(),
     POSE.spec(),
@@ -626,6 +640,18 @@ mod tests {
             (
                 "/idleness/total/image",
                 "sensor_msgs/msg/Image",
+                S::Global,
+                Q::Map,
+            ),
+            (
+                "/idleness/asv/grid",
+                "nav_msgs/msg/OccupancyGrid",
+                S::Global,
+                Q::Map,
+            ),
+            (
+                "/idleness/total/grid",
+                "nav_msgs/msg/OccupancyGrid",
                 S::Global,
                 Q::Map,
             ),

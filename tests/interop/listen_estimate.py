@@ -2,8 +2,9 @@
 
 Usage: listen_estimate.py ROWS COLS CELL_SIZE_M LAND_CELLS TIMEOUT_S
 
-Subscribes to /importance_estimate (std_msgs/Float32MultiArray) and /importance_estimate/grid
-(nav_msgs/OccupancyGrid), both reliable + transient local, as a late joiner, and checks shape,
+Subscribes to /importance_estimate (std_msgs/Float32MultiArray), /importance_estimate/grid and
+the idleness grids /idleness/asv/grid and /idleness/total/grid (nav_msgs/OccupancyGrid), all
+reliable + transient local, as a late joiner, and checks shape,
 dimension labels and strides, value range, frame, resolution, origin and the land cells.
 Prints one JSON line with what it saw; exits 1 with the reason on any failure.
 Run it with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST so nothing leaves the machine.
@@ -50,7 +51,11 @@ def main():
 
     node.create_subscription(Float32MultiArray, "/importance_estimate", on_array, latched)
     node.create_subscription(OccupancyGrid, "/importance_estimate/grid", on_grid, latched)
-    while ("array" not in got or "grid" not in got) and time.monotonic() - t0 < timeout:
+    for which in ("asv", "total"):
+        node.create_subscription(OccupancyGrid, f"/idleness/{which}/grid",
+                                 lambda m, w=which: got.__setitem__(f"idleness_{w}", m), latched)
+    wanted = ("array", "grid", "idleness_asv", "idleness_total")
+    while any(k not in got for k in wanted) and time.monotonic() - t0 < timeout:
         rclpy.spin_once(node, timeout_sec=0.1)
     if "array" not in got:
         fail(f"no /importance_estimate within {timeout} s")
@@ -58,8 +63,9 @@ def main():
     end = time.monotonic() + 1.5
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.1)
-    if "grid" not in got:
-        fail(f"no /importance_estimate/grid within {timeout} s")
+    for k in wanted[1:]:
+        if k not in got:
+            fail(f"no {k} grid within {timeout} s")
 
     a = got["array"]
     dims = [(d.label, d.size, d.stride) for d in a.layout.dim]
@@ -84,6 +90,15 @@ def main():
     unknown = sum(1 for v in g.data if v == -1)
     if unknown != land or any(v < -1 or v > 100 for v in g.data):
         fail(f"{unknown} unknown cells, expected {land} land cells")
+    for which in ("idleness_asv", "idleness_total"):
+        i = got[which]
+        if i.header.frame_id != "map" or (i.info.width, i.info.height) != (cols, rows):
+            fail(f"{which}: frame {i.header.frame_id!r}, {i.info.width}x{i.info.height}")
+        if i.info.origin != g.info.origin or abs(i.info.resolution - cell) > 1e-3:
+            fail(f"{which}: not laid out as the estimate's grid")
+        unknown = sum(1 for v in i.data if v == -1)
+        if unknown != land or any(v < -1 or v > 100 for v in i.data):
+            fail(f"{which}: {unknown} unknown cells, expected {land} land cells")
     nonzero = sum(1 for v in a.data if v > 0)
     if nonzero == 0:
         fail("the estimate is still empty: is the fleet running?")

@@ -110,10 +110,7 @@ pub fn pond_params(
     drones: &[hetpatrol_grid::Cell],
 ) -> Vec<String> {
     let list = |cs: &[hetpatrol_grid::Cell]| {
-        let v: Vec<String> = cs
-            .iter()
-            .map(|c| format!("[{},{}]", c.row, c.col))
-            .collect();
+        let v: Vec<String> = cs.iter().map(|c| format!("{},{}", c.row, c.col)).collect();
         format!("[{}]", v.join(","))
     };
     vec![

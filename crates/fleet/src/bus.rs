@@ -88,6 +88,9 @@ pub struct HeadlessBus {
     trails: Trails,
     seed: u64,
     started: bool,
+    /// Guided planners read the ground truth instead of the estimate (an oracle, for
+    /// evaluations).
+    truth_guidance: bool,
 }
 
 impl std::fmt::Debug for HeadlessBus {
@@ -240,9 +243,17 @@ impl HeadlessBus {
                 trails: Trails::default(),
                 seed,
                 started: false,
+                truth_guidance: false,
             },
             notes,
         ))
+    }
+
+    /// Guided planners read the ground truth in place of the fleet's estimate: the oracle
+    /// that bounds what a better estimate could give them. The estimator still runs, and
+    /// its estimate is still what the coordinator and the metrics see.
+    pub fn guide_with_truth(&mut self, on: bool) {
+        self.truth_guidance = on;
     }
 
     /// Starts episode `seed`: new ground truth, vehicles at their starts, empty maps.
@@ -317,7 +328,12 @@ impl HeadlessBus {
                 );
                 self.world
                     .handle(WorldInput::Estimate(stamp), &mut self.world_out);
-                let (map, field) = (GuideMap::Estimate, &mean[..]);
+                let field = if self.truth_guidance {
+                    self.world.truth()
+                } else {
+                    &mean[..]
+                };
+                let map = GuideMap::Estimate;
                 for a in self.asvs.iter_mut().filter(|a| a.guided()) {
                     a.handle(AsvInput::Guidance { map, stamp, field }, &mut self.asv_out);
                 }

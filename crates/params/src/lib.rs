@@ -191,6 +191,23 @@ impl ParamsFile {
         }
     }
 
+    /// Lays `later` over this file, as a later `--params-file` is laid over an earlier one:
+    /// a section both have takes `later`'s values parameter by parameter (nested maps merged
+    /// key by key), and sections only `later` has are added.
+    pub fn merge(&mut self, later: ParamsFile) {
+        for (key, section) in later.nodes {
+            match self.nodes.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, mine)) => {
+                    for (k, v) in section {
+                        merge(mine, k, v);
+                    }
+                }
+                None => self.nodes.push((key, section)),
+            }
+        }
+        self.source_name = format!("{} + {}", self.source_name, later.source_name);
+    }
+
     /// Reads a params file.
     pub fn load(path: &Path) -> Result<ParamsFile, Error> {
         let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
@@ -485,6 +502,33 @@ mod tests {
             }
             Ok(())
         }
+    }
+
+    #[test]
+    fn a_later_file_overrides_parameter_by_parameter() {
+        let mut first = ParamsFile::parse(DOC, "first").expect("valid");
+        let later = ParamsFile::parse(
+            "world:\n  ros__parameters:\n    truth:\n      peaks: 2\n    radius: 1.5\n\
+             other:\n  ros__parameters:\n    x: 1\n",
+            "later",
+        )
+        .expect("valid");
+        first.merge(later);
+        let w: World = first.node("world", "/").expect("valid");
+        // truth.dynamic stays from the first file, truth.peaks and radius come from the later.
+        assert_eq!(
+            w,
+            World {
+                radius: 1.5,
+                seed: 0,
+                truth: Inner {
+                    dynamic: true,
+                    peaks: 2
+                }
+            }
+        );
+        let w: World = first.node("world", "/sim").expect("valid");
+        assert_eq!(w.seed, 7);
     }
 
     const DOC: &str = "

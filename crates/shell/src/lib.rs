@@ -6,9 +6,12 @@
 //! * [`Discovery`] — domain id from `ROS_DOMAIN_ID` (or a test's own), discovery range
 //!   **loopback-only by default**, `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` to reach the LAN;
 //!   one [`ros2_client::Context`] (one DDS participant) per node.
-//! * [`RosArgs`] — `--ros-args` with `--params-file`, `-p name:=value`, `-r __ns:=`,
-//!   `-r __node:=`, topic remaps and `--log-level`; [`NodeSetup`] turns them (plus the shipped
-//!   params file) into what a node shell needs.
+//! * [`RosArgs`] — `--ros-args` as rcl reads them: repeated `--params-file`, `-p name:=value`,
+//!   `-r __ns:=`, `-r __node:=`, topic remaps (also scoped `-r node:from:=to`) and
+//!   `--log-level [logger:=]level`; [`NodeSetup`] turns them (plus the shipped params file)
+//!   into what a node shell needs.
+//! * [`rosout`] — every node's log also on `/rosout` (`rcl_interfaces/Log`), installed with
+//!   the stderr log by [`init_logging`].
 //! * [`qos`] — the DDS profiles of the QoS classes of `hetpatrol_msgs::topics`.
 //! * [`RosNode`] — a node with name resolution and remaps, whose publishers ([`Out`]) and
 //!   subscriptions ([`In`]) are made from the typed topics of `hetpatrol_msgs::topics`, so a
@@ -33,6 +36,7 @@ mod driver;
 mod history;
 mod node;
 pub mod qos;
+pub mod rosout;
 mod runtime;
 mod vehicle;
 
@@ -41,7 +45,7 @@ pub use context::{Discovery, Range, MAX_DOMAIN_ID};
 pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
 pub use history::{Recovered, Recovery, HISTORY_SETTLE};
 pub use node::{ros_name, In, NodeSetup, Out, RosNode};
-pub use runtime::{init_logging, node_main, quiet_dds_logs, Rejects, Shutdown};
+pub use runtime::{init_logging, init_test_logging, node_main, quiet_dds_logs, Rejects, Shutdown};
 pub use vehicle::{FleetTime, TimeMsg, VehicleIn, VehicleMsg, VehicleOut, VehicleUpdate};
 
 pub use ros2_client;

@@ -69,15 +69,21 @@ impl NodeSetup {
         default_name: &str,
         default_namespace: &str,
     ) -> Result<NodeSetup, Error> {
-        let mut params = ParamsFile::load_or_shipped(ros.params_file.as_deref())?;
-        let name = ros
+        let mut files = ros.params_files.iter();
+        let mut params =
+            ParamsFile::load_or_shipped(files.next().map(std::path::PathBuf::as_path))?;
+        for f in files {
+            params.merge(ParamsFile::load(f)?);
+        }
+        let names = ros.names_for(default_name);
+        let name = names
             .node_name
             .clone()
             .unwrap_or_else(|| default_name.to_owned());
         for p in &ros.params {
             params.set_override(&name, p)?;
         }
-        let namespace = match &ros.namespace {
+        let namespace = match &names.namespace {
             Some(ns) => ns.clone(),
             None => normalise_namespace(default_namespace)?,
         };
@@ -86,7 +92,7 @@ impl NodeSetup {
             params,
             namespace,
             name,
-            remaps: ros.remaps.clone(),
+            remaps: names.remaps,
             shutdown: Shutdown::on_ctrl_c(),
             rejects: Rejects::default(),
             ready: None,
@@ -139,10 +145,15 @@ impl NodeSetup {
             .new_node(
                 NodeName::new(&self.namespace, &self.name)
                     .map_err(|e| Error::Args(format!("node name: {e:?}")))?,
-                NodeOptions::new().enable_rosout(false),
+                NodeOptions::new().enable_rosout(true),
             )
             .map_err(|e| Error::dds("creating the node", e))?;
+        let rosout = crate::rosout::register(
+            node.logging_handle(),
+            crate::rosout::logger_name(&self.namespace, &self.name),
+        );
         Ok(RosNode {
+            _rosout: rosout,
             node,
             context,
             namespace: self.namespace.clone(),
@@ -167,8 +178,10 @@ pub fn ros_name(full: &str) -> Result<Name, Error> {
     Name::new(ns, base).map_err(|e| Error::Args(format!("topic name {full:?}: {e:?}")))
 }
 
-/// A live node. Fields drop in order: the node before its context (participant).
+/// A live node. Fields drop in order: the `/rosout` registration, then the node before its
+/// context (participant).
 pub struct RosNode {
+    _rosout: crate::rosout::Registration,
     node: Node,
     #[allow(dead_code)]
     context: Context,

@@ -124,15 +124,36 @@ pub fn quiet_dds_logs() {
     log::set_max_level(level);
 }
 
-/// Installs a `tracing` subscriber on stderr (once per process): `filter` in tracing syntax,
-/// `RUST_LOG` wins when set; then [`quiet_dds_logs`].
+/// Installs a `tracing` subscriber on stderr and on every node's `/rosout`
+/// ([`crate::rosout`]), once per process: `filter` in tracing syntax, `RUST_LOG` wins when
+/// set; then [`quiet_dds_logs`].
 pub fn init_logging(filter: &str) {
+    install_logging(filter, false);
+}
+
+/// [`init_logging`] for tests: the stderr part goes through the test harness's capture, so a
+/// failing test shows the nodes' warnings.
+pub fn init_test_logging(filter: &str) {
+    install_logging(filter, true);
+}
+
+fn install_logging(filter: &str, test_writer: bool) {
+    use tracing_subscriber::layer::SubscriberExt as _;
+    use tracing_subscriber::util::SubscriberInitExt as _;
+    use tracing_subscriber::Layer as _;
     let filter = std::env::var("RUST_LOG").unwrap_or_else(|_| filter.to_owned());
     let filter = tracing_subscriber::EnvFilter::try_new(&filter)
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
+    let fmt = tracing_subscriber::fmt::layer();
+    let fmt = if test_writer {
+        fmt.with_test_writer().boxed()
+    } else {
+        fmt.with_writer(std::io::stderr).boxed()
+    };
+    let _ = tracing_subscriber::registry()
+        .with(filter)
+        .with(fmt)
+        .with(crate::rosout::RosoutLayer)
         .try_init();
     quiet_dds_logs();
 }
@@ -151,7 +172,15 @@ where
 {
     let outcome = (|| -> Result<(), Box<dyn std::error::Error>> {
         let (own, ros) = crate::RosArgs::parse(std::env::args().skip(1))?;
-        init_logging(ros.log_level.as_deref().unwrap_or("info"));
+        let names = ros.names_for(node);
+        let (filter, notes) = ros.log_filter(
+            names.node_name.as_deref().unwrap_or(node),
+            names.namespace.as_deref().unwrap_or(default_namespace),
+        );
+        init_logging(&filter);
+        for n in notes {
+            tracing::warn!("{n}");
+        }
         if let Some(a) = own.first() {
             return Err(format!("unknown option {a:?} (ROS arguments go after --ros-args)").into());
         }

@@ -1,9 +1,11 @@
-//! The reward-greedy ASV planner with look-ahead, and the fleet's consensus.
+//! The reward-greedy ASV planner with look-ahead, and the scene and plan types every guided
+//! ASV planner shares.
 //!
 //! # Score
 //!
-//! A path is `horizon` moves of `movement_length` mini-moves each, one heading per move. Each
-//! move ends in a cell `e_k` and is scored as the coordinator pays it (thesis eq. 4):
+//! A path is `horizon` moves of `movement_length` mini-moves each, one heading per move; all
+//! `8^horizon` are scored. Each move ends in a cell `e_k` and is scored as the coordinator
+//! pays it (thesis eq. 4, computed in `walk.rs`):
 //! `Σ_{v ∈ disk(e_k)} w_k(v)·(ω̂(v) + λ)`, where `w_k` is the ASV idleness aged along the path:
 //! every move adds τ (capped at 1) before paying, and the disk of every move's end drops to 0
 //! after paying. A path's score is the sum over its moves; the vehicle's goal is the end of the
@@ -15,17 +17,14 @@
 //! moves it); a move whose first mini-move is land or another ASV is not a move. The end of a
 //! first move is never another vehicle's cell or goal.
 //!
-//! # Consensus ("optimists first")
+//! # Consensus
 //!
-//! Every due vehicle's best score is found alone; then the vehicles plan in order of those
-//! scores, best first, each seeing the cells of the paths chosen before it as claimed and
-//! their goals as taken. Every planner runs the same consensus on the same state (poses, the
-//! estimate, the idleness map), so they agree without another round of messages; each
-//! executes only its own part.
-use std::collections::BTreeMap;
-
+//! In the fleet's consensus ([`PathPlanner::consensus`]) the greedy vehicles are ordered by
+//! their best score alone, "optimists first".
 use hetpatrol_grid::{Cell, Disk, GridMap, Heading};
-use hetpatrol_protocol::AgentId;
+
+use crate::walk::Walk;
+use crate::PathPlanner;
 
 /// What a plan is scored against: one state of the fleet.
 #[derive(Clone, Copy, Debug)]
@@ -94,92 +93,30 @@ impl Claimed {
     }
 }
 
-/// The end of a move of `length` mini-moves along `h` from `from`, stopping before land and
-/// before any cell of `blocked`; `None` when the first mini-move cannot be made.
-fn move_end(map: &GridMap, from: Cell, h: Heading, length: u32, blocked: &[Cell]) -> Option<Cell> {
-    let mut at = from;
-    for _ in 0..length {
-        let next = at.offset(h, 1);
-        if !map.is_water(next) || blocked.contains(&next) {
-            break;
-        }
-        at = next;
-    }
-    (at != from).then_some(at)
-}
-
 struct Search<'s, 'a> {
-    scene: &'s Scene<'a>,
-    claimed: &'s Claimed,
+    walk: Walk<'s, 'a>,
     horizon: u32,
-    /// Cells reset along the current path, with their move.
-    resets: Vec<(usize, u8)>,
     /// Move ends of the current path.
     ends: Vec<Cell>,
     best: Option<Plan>,
 }
 
 impl Search<'_, '_> {
-    /// `w_k(i)`: idleness of cell `i` when move `k` pays.
-    fn aged(&self, i: usize, k: u8) -> f64 {
-        let tau = f64::from(self.scene.tau);
-        let own = self
-            .resets
-            .iter()
-            .filter(|&&(c, s)| c == i && s < k)
-            .map(|&(_, s)| s)
-            .max()
-            .unwrap_or(0);
-        let other = match self.claimed.at(i) {
-            s if s > 0 && s <= k => s,
-            _ => 0,
-        };
-        let since = own.max(other);
-        if since > 0 {
-            (f64::from(k - since) * tau).min(1.0)
-        } else {
-            let w0 = f64::from(self.scene.idleness.get(i).copied().unwrap_or(0.0));
-            (w0 + f64::from(k) * tau).min(1.0)
-        }
-    }
-
-    fn reward(&self, end: Cell, k: u8) -> f64 {
-        let s = self.scene;
-        s.disk
-            .water_indices(s.map, end)
-            .map(|i| {
-                let w = f64::from(s.importance.get(i).copied().unwrap_or(0.0));
-                self.aged(i, k) * (w + s.lambda)
-            })
-            .sum()
-    }
-
     fn descend(&mut self, from: Cell, k: u8, score: f64, first_blocked: &[Cell]) {
         let mut moved = false;
         if u32::from(k) <= self.horizon {
             for h in Heading::ALL {
-                let blocked = if k == 1 { first_blocked } else { &[] };
-                let Some(end) =
-                    move_end(self.scene.map, from, h, self.scene.movement_length, blocked)
-                else {
+                let Some(end) = self.walk.step(from, h, k, first_blocked) else {
                     continue;
                 };
-                if k == 1 && first_blocked.contains(&end) {
-                    continue;
-                }
                 moved = true;
-                let r = self.reward(end, k);
-                let mark = self.resets.len();
-                self.resets.extend(
-                    self.scene
-                        .disk
-                        .water_indices(self.scene.map, end)
-                        .map(|i| (i, k)),
-                );
+                let r = self.walk.reward(end, k);
+                let mark = self.walk.mark();
+                self.walk.visit(end, k);
                 self.ends.push(end);
                 self.descend(end, k + 1, score + r, first_blocked);
                 self.ends.pop();
-                self.resets.truncate(mark);
+                self.walk.rewind_to(mark);
             }
         }
         if !moved && !self.ends.is_empty() {
@@ -220,67 +157,33 @@ impl Greedy {
         blocked: &[Cell],
     ) -> Option<Plan> {
         let mut s = Search {
-            scene,
-            claimed,
+            walk: Walk::new(scene, claimed),
             horizon: self.horizon,
-            resets: Vec::new(),
             ends: Vec::new(),
             best: None,
         };
         s.descend(from, 1, 0.0, blocked);
         s.best
     }
+}
 
-    /// The consensus plan of the `due` vehicles of `fleet` (every ASV's cell): best-scoring
-    /// first, each seeing the earlier ones' paths as claimed and their goals as taken.
-    /// `taken` are the goals of vehicles that are not deciding now. A vehicle that cannot move
-    /// holds (its plan's goal is its own cell, score 0).
-    pub fn consensus(
+/// The greedy fleet orders its vehicles by their best score alone.
+impl PathPlanner for Greedy {
+    fn plan_path(
         &self,
         scene: &Scene<'_>,
-        fleet: &BTreeMap<AgentId, Cell>,
-        due: &[AgentId],
-        taken: &[Cell],
-    ) -> BTreeMap<AgentId, Plan> {
+        from: Cell,
+        claimed: &Claimed,
+        blocked: &[Cell],
+    ) -> Option<Plan> {
+        self.plan(scene, from, claimed, blocked)
+    }
+
+    /// The best score alone.
+    fn optimism(&self, scene: &Scene<'_>, from: Cell, blocked: &[Cell]) -> f64 {
         let nobody = Claimed::new(scene.idleness.len());
-        let blocked_for = |a: AgentId, extra: &[Cell]| -> Vec<Cell> {
-            fleet
-                .iter()
-                .filter(|&(&b, _)| b != a)
-                .map(|(_, &c)| c)
-                .chain(taken.iter().copied())
-                .chain(extra.iter().copied())
-                .collect()
-        };
-        let mut order: Vec<(f64, AgentId)> = due
-            .iter()
-            .filter_map(|&a| {
-                let from = *fleet.get(&a)?;
-                let alone = self.plan(scene, from, &nobody, &blocked_for(a, &[]));
-                Some((alone.map_or(0.0, |p| p.score), a))
-            })
-            .collect();
-        // Optimists first; equal scores in vehicle order, so every planner agrees.
-        order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
-        let mut claimed = Claimed::new(scene.idleness.len());
-        let mut goals = Vec::new();
-        let mut plans = BTreeMap::new();
-        for (_, a) in order {
-            let Some(&from) = fleet.get(&a) else {
-                continue;
-            };
-            let plan = self
-                .plan(scene, from, &claimed, &blocked_for(a, &goals))
-                .unwrap_or(Plan {
-                    goal: from,
-                    score: 0.0,
-                    ends: Vec::new(),
-                });
-            claimed.add(scene, &plan);
-            goals.push(plan.goal);
-            plans.insert(a, plan);
-        }
-        plans
+        self.plan(scene, from, &nobody, blocked)
+            .map_or(0.0, |p| p.score)
     }
 }
 
@@ -288,29 +191,10 @@ impl Greedy {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::testing::{channel, open, scene};
+    use hetpatrol_protocol::AgentId;
     use proptest::prelude::*;
-
-    fn open(n: usize) -> GridMap {
-        let row = vec!["1"; n].join(" ");
-        GridMap::from_text(&format!("{row}\n").repeat(n)).unwrap()
-    }
-
-    fn scene<'a>(
-        map: &'a GridMap,
-        importance: &'a [f32],
-        idleness: &'a [f32],
-        disk: &'a Disk,
-    ) -> Scene<'a> {
-        Scene {
-            map,
-            importance,
-            idleness,
-            disk,
-            tau: 0.01,
-            lambda: 1.0,
-            movement_length: 2,
-        }
-    }
+    use std::collections::BTreeMap;
 
     #[test]
     fn one_move_score_is_eq4_by_hand() {
@@ -319,10 +203,7 @@ mod tests {
         // disk {1, 2, 3}. Idleness 0.5 everywhere, aged by τ = 0.01 before paying: 0.51.
         // ω̂ = [0, 0.2, 0.4, 0.6, 0, 0, 0], λ = 1:
         // r = 0.51·1.2 + 0.51·1.4 + 0.51·1.6 = 0.51 · 4.2 = 2.142.
-        let map = GridMap::from_text("1 1 1 1 1 1 1\n").unwrap();
-        let disk = Disk::new(1.0).unwrap();
-        let importance = [0.0, 0.2, 0.4, 0.6, 0.0, 0.0, 0.0];
-        let idleness = [0.5f32; 7];
+        let (map, disk, importance, idleness) = channel();
         let s = scene(&map, &importance, &idleness, &disk);
         let p = Greedy::new(1)
             .plan(&s, Cell::new(0, 0), &Claimed::new(7), &[])
@@ -337,10 +218,7 @@ mod tests {
         // ends at column 4, disk {3, 4, 5}: cell 3 was reset by move 1 and aged once (0.01),
         // cells 4 and 5 aged twice (0.52): 0.01·1.6 + 0.52·1.0 + 0.52·1.0 = 1.056.
         // East then west (back to column 0, disk {0, 1}): 0.01·1.0 + 0.01·1.2 = 0.022.
-        let map = GridMap::from_text("1 1 1 1 1 1 1\n").unwrap();
-        let disk = Disk::new(1.0).unwrap();
-        let importance = [0.0, 0.2, 0.4, 0.6, 0.0, 0.0, 0.0];
-        let idleness = [0.5f32; 7];
+        let (map, disk, importance, idleness) = channel();
         let s = scene(&map, &importance, &idleness, &disk);
         let p = Greedy::new(2)
             .plan(&s, Cell::new(0, 0), &Claimed::new(7), &[])

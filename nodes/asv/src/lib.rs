@@ -5,6 +5,10 @@
 //! * [`RandomNonRedundant`] — the thesis dataset planner: keep the heading until an obstacle
 //!   lies within `lookahead` cells along it, then pick uniformly among the clear headings other
 //!   than the reverse.
+//! * [`Lawnmower`] — a back-and-forth sweep along the rows, lanes `lane` cells apart.
+//! * [`Greedy`] — reward-greedy on the importance estimate, exhaustive `horizon` moves deep.
+//! * [`Mcts`] — receding-horizon UCT on the same reward, `mcts_depth` moves deep.
+//! * [`GuidedPlanner`] — the guided ones (greedy, mcts) behind one fleet consensus.
 //! * [`AsvNode`] — the `asv` node's handler: decides when its vehicle is due (it reached its
 //!   goal, or the move's time is up), plans from its own pose and the other vehicles' poses,
 //!   and publishes the goal and a claim (also its heartbeat); with a `mavros` bridge it also
@@ -25,13 +29,22 @@
 //! ```
 #![warn(missing_docs)]
 
+mod consensus;
 mod greedy;
+mod lawnmower;
+mod mcts;
 mod node;
 #[cfg(feature = "ros")]
 pub mod ros;
+#[cfg(test)]
+mod testing;
+mod walk;
 
+pub use consensus::PathPlanner;
 pub use greedy::{Claimed, Greedy, Plan, Scene};
 pub use hetpatrol_protocol::Bridge;
+pub use lawnmower::Lawnmower;
+pub use mcts::{Mcts, DISCOUNT};
 pub use node::{goal_along, AsvConfig, AsvInput, AsvNode, AsvOutput};
 
 use hetpatrol_grid::{Cell, GridMap, Heading};
@@ -48,15 +61,76 @@ pub enum AsvPlanner {
     /// The thesis's random non-redundant mover.
     #[default]
     Random,
+    /// A back-and-forth sweep along the rows ([`Lawnmower`]).
+    Lawnmower,
     /// Reward-greedy on the importance estimate with look-ahead ([`Greedy`]), in consensus
     /// with the other ASVs.
     Greedy,
+    /// Receding-horizon UCT on the importance estimate ([`Mcts`]), in consensus with the
+    /// other ASVs.
+    Mcts,
 }
 
 impl AsvPlanner {
     /// Whether the planner reads the importance estimate and the idleness map.
     pub fn guided(self) -> bool {
-        !matches!(self, AsvPlanner::Random)
+        matches!(self, AsvPlanner::Greedy | AsvPlanner::Mcts)
+    }
+
+    /// The planner's name, as `asv:planner` spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            AsvPlanner::Random => "random",
+            AsvPlanner::Lawnmower => "lawnmower",
+            AsvPlanner::Greedy => "greedy",
+            AsvPlanner::Mcts => "mcts",
+        }
+    }
+}
+
+/// A guided planner, deciding for the vehicles due in one state together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GuidedPlanner {
+    /// [`Greedy`].
+    Greedy(Greedy),
+    /// [`Mcts`].
+    Mcts(Mcts),
+}
+
+impl GuidedPlanner {
+    /// The guided planner `params` select, if any.
+    pub fn from_params(params: &AsvParams) -> Option<GuidedPlanner> {
+        match params.planner {
+            AsvPlanner::Greedy => Some(GuidedPlanner::Greedy(Greedy::new(params.horizon))),
+            AsvPlanner::Mcts => Some(GuidedPlanner::Mcts(Mcts::new(
+                params.mcts_depth,
+                params.mcts_rollouts,
+            ))),
+            AsvPlanner::Random | AsvPlanner::Lawnmower => None,
+        }
+    }
+}
+
+/// Dispatches to the planner chosen.
+impl PathPlanner for GuidedPlanner {
+    fn plan_path(
+        &self,
+        scene: &Scene<'_>,
+        from: Cell,
+        claimed: &Claimed,
+        blocked: &[Cell],
+    ) -> Option<Plan> {
+        match self {
+            GuidedPlanner::Greedy(g) => g.plan_path(scene, from, claimed, blocked),
+            GuidedPlanner::Mcts(m) => m.plan_path(scene, from, claimed, blocked),
+        }
+    }
+
+    fn optimism(&self, scene: &Scene<'_>, from: Cell, blocked: &[Cell]) -> f64 {
+        match self {
+            GuidedPlanner::Greedy(g) => g.optimism(scene, from, blocked),
+            GuidedPlanner::Mcts(m) => m.optimism(scene, from, blocked),
+        }
     }
 }
 
@@ -64,11 +138,20 @@ impl AsvPlanner {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct AsvParams {
-    /// Planner: `random` (the thesis's random non-redundant mover) or `greedy` (reward-greedy
-    /// on the estimate, looking `horizon` moves ahead).
+    /// Planner: `random` (the thesis's random non-redundant mover), `lawnmower` (a sweep,
+    /// lanes `lane` cells apart), `greedy` (reward-greedy on the estimate, looking `horizon`
+    /// moves ahead) or `mcts` (UCT, `mcts_depth` moves deep, `mcts_rollouts` iterations).
     pub planner: AsvPlanner,
     /// Moves the greedy planner looks ahead (1–4; 8^horizon paths per decision).
     pub horizon: u32,
+    /// Moves the mcts planner looks ahead (1–32).
+    pub mcts_depth: u32,
+    /// Tree iterations per mcts decision (1–10000).
+    pub mcts_rollouts: u32,
+    /// Cells between the lawnmower's lanes (1–64); a shift is made of whole moves, so it is
+    /// rounded up to a multiple of `movement_length`. 4 makes lanes of the default radius-2
+    /// disk overlap by one row.
+    pub lane: u32,
     /// Cells checked ahead along the heading; 4, twice the move, as the thesis datasets used.
     pub lookahead: u32,
     /// How the vehicle is reached: `sim`, `ros` or `mavros`.
@@ -85,6 +168,9 @@ impl Default for AsvParams {
         AsvParams {
             planner: AsvPlanner::Random,
             horizon: 2,
+            mcts_depth: 10,
+            mcts_rollouts: 100,
+            lane: 4,
             lookahead: 4,
             bridge: Bridge::Sim,
             heartbeat_s: 1.0,
@@ -98,6 +184,23 @@ impl Validate for AsvParams {
         Helm::check_params(self.heartbeat_s, self.goal_timeout_factor)?;
         if !(1..=4).contains(&self.horizon) {
             return Err(Invalid::new("horizon", self.horizon, "must be in [1, 4]"));
+        }
+        if !(1..=32).contains(&self.mcts_depth) {
+            return Err(Invalid::new(
+                "mcts_depth",
+                self.mcts_depth,
+                "must be in [1, 32]",
+            ));
+        }
+        if !(1..=10_000).contains(&self.mcts_rollouts) {
+            return Err(Invalid::new(
+                "mcts_rollouts",
+                self.mcts_rollouts,
+                "must be in [1, 10000]",
+            ));
+        }
+        if !(1..=64).contains(&self.lane) {
+            return Err(Invalid::new("lane", self.lane, "must be in [1, 64]"));
         }
         if !(1..=64).contains(&self.lookahead) {
             return Err(Invalid::new(

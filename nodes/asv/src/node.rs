@@ -1,7 +1,7 @@
 //! The `asv` node's handler: when the vehicle is due, where it goes next.
 //!
 //! The planner sees what a real system has: its own pose, the other vehicles' poses (`/tf`),
-//! the map, the other planners' claims and, for the guided planner (`greedy`), the latest
+//! the map, the other planners' claims and, for the guided planners (`greedy`, `mcts`), the latest
 //! importance estimate and ASV idleness map ([`Guidance`]). It decides for itself when its
 //! vehicle is due:
 //!
@@ -14,7 +14,7 @@
 //!
 //! A guided planner decides a due state only once it holds that state's estimate and
 //! idleness map (lockstep; free running it uses the newest it has). It then runs the fleet's
-//! consensus ([`Greedy::consensus`]) over the ASVs that moved in that state, whose poses came
+//! consensus ([`PathPlanner::consensus`]) over the ASVs that moved in that state, whose poses came
 //! in the same message, and keeps its own part; the goals other planners claimed are taken.
 //!
 //! A decision is a [`Goal`] for the vehicle and a [`Claim`] for the fleet, stamped with the
@@ -29,7 +29,16 @@ use hetpatrol_protocol::{
     RejectKind, RewardModel, Roster, Stamp, VehiclePose,
 };
 
-use crate::{AsvParams, AsvPlanner, Bridge, Greedy, RandomNonRedundant, Scene};
+use crate::{
+    AsvParams, AsvPlanner, Bridge, GuidedPlanner, Lawnmower, PathPlanner, RandomNonRedundant, Scene,
+};
+
+/// The unguided planner a node runs when it is not guided.
+#[derive(Clone, Debug)]
+enum Mover {
+    Random(Box<RandomNonRedundant>),
+    Lawnmower(Lawnmower),
+}
 
 /// How the node runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -117,12 +126,12 @@ pub struct AsvNode {
     roster: Roster,
     cfg: AsvConfig,
     params: AsvParams,
-    planner: RandomNonRedundant,
+    mover: Mover,
     helm: Helm,
     gate: PoseGate,
     others: BTreeMap<AgentId, Cell>,
     claims: BTreeMap<AgentId, Claim>,
-    greedy: Option<Greedy>,
+    guided: Option<GuidedPlanner>,
     guidance: Guidance,
     disk: Disk,
     /// A guided decision waiting for its state's maps: the own pose, and the ASVs that moved
@@ -133,20 +142,26 @@ pub struct AsvNode {
 impl AsvNode {
     /// The planner of `cfg.agent` over `loaded`.
     pub fn new(loaded: LoadedMap, roster: Roster, params: AsvParams, cfg: AsvConfig) -> AsvNode {
-        let mut planner = RandomNonRedundant::new(params.lookahead, 0);
-        planner.reset(stream_seed(cfg.seed, "asv", u64::from(cfg.agent.index)));
+        let mover = if params.planner == AsvPlanner::Lawnmower {
+            let band = Lawnmower::band_of(&loaded.map, cfg.agent.index, roster.asvs);
+            Mover::Lawnmower(Lawnmower::for_vehicle(params.lane, cfg.agent.index).within(band))
+        } else {
+            let mut random = RandomNonRedundant::new(params.lookahead, 0);
+            random.reset(stream_seed(cfg.seed, "asv", u64::from(cfg.agent.index)));
+            Mover::Random(Box::new(random))
+        };
         let factor = if cfg.lockstep {
             1.0
         } else {
             params.goal_timeout_factor
         };
-        let greedy = (params.planner == AsvPlanner::Greedy).then(|| Greedy::new(params.horizon));
+        let guided = GuidedPlanner::from_params(&params);
         // The coordinator validated its radius; a bad one leaves the disk a single cell.
         let disk = Disk::new(cfg.rewards.influence_radius)
             .or_else(|_| Disk::new(0.0))
             .unwrap_or_else(|_| unreachable!("a zero radius is valid"));
         AsvNode {
-            greedy,
+            guided,
             guidance: Guidance::new(loaded.map.water_mask()),
             disk,
             pending: None,
@@ -156,7 +171,7 @@ impl AsvNode {
             roster,
             cfg,
             params,
-            planner,
+            mover,
             others: BTreeMap::new(),
             claims: BTreeMap::new(),
         }
@@ -165,8 +180,10 @@ impl AsvNode {
     /// Starts a new episode of `seed`.
     pub fn reset(&mut self, seed: u64) {
         self.cfg.seed = seed;
-        self.planner
-            .reset(stream_seed(seed, "asv", u64::from(self.cfg.agent.index)));
+        match &mut self.mover {
+            Mover::Random(r) => r.reset(stream_seed(seed, "asv", u64::from(self.cfg.agent.index))),
+            Mover::Lawnmower(l) => l.reset(),
+        }
         self.helm.reset();
         self.gate.reset();
         self.others.clear();
@@ -177,7 +194,7 @@ impl AsvNode {
 
     /// Whether the planner reads the estimate and the idleness map.
     pub fn guided(&self) -> bool {
-        self.greedy.is_some()
+        self.guided.is_some()
     }
 
     /// The vehicle.
@@ -309,8 +326,12 @@ impl AsvNode {
         }
         let others: Vec<Cell> = self.others.values().copied().collect();
         let map = &self.loaded.map;
-        let heading = self.planner.plan(map, p.cell, &others);
-        let cell = goal_along(map, p.cell, heading, self.cfg.kinematics.movement_length);
+        let length = self.cfg.kinematics.movement_length;
+        let heading = match &mut self.mover {
+            Mover::Random(r) => r.plan(map, p.cell, &others),
+            Mover::Lawnmower(l) => l.plan(map, p.cell, &others, length),
+        };
+        let cell = goal_along(map, p.cell, heading, length);
         let (goal, claim) = self
             .helm
             .decide(cell, self.cfg.kinematics.asv_move_s(), 0.0);
@@ -320,7 +341,7 @@ impl AsvNode {
 
     /// The guided decision of the pending pose, once its state's maps are in.
     fn decide_guided(&mut self, out: &mut Vec<AsvOutput>) {
-        let (Some(greedy), Some((p, _))) = (self.greedy, self.pending.as_ref()) else {
+        let (Some(planner), Some((p, _))) = (self.guided, self.pending.as_ref()) else {
             return;
         };
         if !self.guidance.ready(p.stamp, self.cfg.lockstep) {
@@ -355,7 +376,7 @@ impl AsvNode {
             .filter(|(a, _)| a.kind == AgentKind::Asv && !due.contains(a))
             .map(|(_, c)| c.cell)
             .collect();
-        let plans = greedy.consensus(&scene, &fleet, &due, &taken);
+        let plans = planner.consensus(&scene, &fleet, &due, &taken);
         let (cell, score) = plans
             .get(&self.cfg.agent)
             .map_or((p.cell, 0.0), |plan| (plan.goal, plan.score));
@@ -520,7 +541,7 @@ mod tests {
             movement_length: 2,
         };
         let fleet = [(a0, Cell::new(5, 2)), (a1, Cell::new(5, 6))].into();
-        let plans = Greedy::new(2).consensus(&scene, &fleet, &[a0, a1], &[]);
+        let plans = crate::Greedy::new(2).consensus(&scene, &fleet, &[a0, a1], &[]);
         assert_eq!(g[0].cell, plans[&a1].goal);
         assert_ne!(plans[&a0].goal, plans[&a1].goal);
         // A map of the wrong size is refused, not used.

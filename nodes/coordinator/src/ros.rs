@@ -12,6 +12,7 @@
 //! | in | `/clock` | `rosgraph_msgs/Clock` (sim time without lockstep) | clock |
 //! | out | `/idleness/asv`, `/idleness/total` | `std_msgs/Float32MultiArray` | map |
 //! | out | `/idleness/asv/image`, `/idleness/total/image` | `sensor_msgs/Image` `32FC1`, stamped | map |
+//! | out | `/idleness/asv/grid`, `/idleness/total/grid` | `nav_msgs/OccupancyGrid`, 0–100, −1 land, frame `map` | map |
 //! | out | `/asv_k/reward`, `/drone_k/reward` | `hetpatrol_msgs/AgentReward` | event |
 //! | out | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | map |
 //!
@@ -134,6 +135,8 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let total_array = node.publisher(&topics::TOTAL_IDLENESS, None)?;
     let asv_image = node.publisher(&topics::ASV_IDLENESS_IMAGE, None)?;
     let total_image = node.publisher(&topics::TOTAL_IDLENESS_IMAGE, None)?;
+    let asv_grid = node.publisher(&topics::ASV_IDLENESS_GRID, None)?;
+    let total_grid = node.publisher(&topics::TOTAL_IDLENESS_GRID, None)?;
     let metrics = node.publisher(&topics::FLEET_METRICS, None)?;
     let mut rewards: BTreeMap<AgentId, Out<AgentReward>> = BTreeMap::new();
     let mut samples = Vec::new();
@@ -289,6 +292,8 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                     asv_image.publish(cv::field_image(&map, idl.asv(), stamp));
                     asv_array.publish(cv::grid_array(&map, idl.asv()));
                     total_array.publish(cv::grid_array(&map, idl.total()));
+                    asv_grid.publish(cv::field_grid(&map, &georef, idl.asv(), stamp));
+                    total_grid.publish(cv::field_grid(&map, &georef, idl.total(), stamp));
                     metrics.publish(metrics_msg(&core.metrics()));
                 }
                 CoordinatorOutput::Reward {

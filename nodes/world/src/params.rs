@@ -8,6 +8,52 @@ use serde::{Deserialize, Serialize};
 
 use crate::ShekelParams;
 
+/// Cells as a ROS 2 integer array: `[row0, col0, row1, col1, …]`. The nested form
+/// `[[row0, col0], …]` older files used is still read, but rcl refuses such a file.
+pub mod cell_pairs {
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Form {
+        Flat(Vec<i32>),
+        Nested(Vec<[i32; 2]>),
+    }
+
+    /// Writes the flat form.
+    ///
+    /// # Errors
+    /// The serializer's.
+    pub fn serialize<S: Serializer>(cells: &[[i32; 2]], s: S) -> Result<S::Ok, S::Error> {
+        cells
+            .iter()
+            .flatten()
+            .copied()
+            .collect::<Vec<i32>>()
+            .serialize(s)
+    }
+
+    /// Reads the flat form (an even number of integers) or the nested one.
+    ///
+    /// # Errors
+    /// Neither form, or an odd number of integers.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[i32; 2]>, D::Error> {
+        match Form::deserialize(d).map_err(|_| {
+            D::Error::custom("expected cells as a flat integer array [row0, col0, row1, col1, …]")
+        })? {
+            Form::Nested(cells) => Ok(cells),
+            Form::Flat(v) if v.len() % 2 == 0 => {
+                Ok(v.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
+            }
+            Form::Flat(v) => Err(D::Error::custom(format!(
+                "{} integers do not make [row, col] pairs: give an even number, row then column",
+                v.len()
+            ))),
+        }
+    }
+}
+
 /// `world_sim` parameters. Starts are given on the map's grid; a start on land or off the
 /// map is moved to the nearest free water cell (and reported), so one params file serves
 /// maps of slightly different outline. The number of starts is the fleet's size; the
@@ -21,9 +67,14 @@ pub struct WorldParams {
     pub cell_size_m: f64,
     /// Fleet seed: every random stream of an episode derives from it.
     pub seed: u64,
-    /// ASV start cells `[row, col]`; their number is the fleet's ASV count.
+    /// ASV start cells `[row, col]`; their number is the fleet's ASV count. In a params
+    /// file a flat integer array `[row0, col0, row1, col1, …]`, since ROS 2 parameters hold
+    /// no arrays of arrays ([`cell_pairs`]).
+    #[serde(with = "cell_pairs")]
     pub asv_starts: Vec<[i32; 2]>,
-    /// Drone start cells `[row, col]`; empty = an ASV-only fleet.
+    /// Drone start cells `[row, col]`, flat in a file like `asv_starts`; empty = an
+    /// ASV-only fleet.
+    #[serde(with = "cell_pairs")]
     pub drone_starts: Vec<[i32; 2]>,
     /// Vehicles that are real (`asv_2`, `drone_0`): the world does not simulate them, their
     /// pose and samples come from outside. Not allowed with `lockstep`.
@@ -190,6 +241,23 @@ impl Validate for WorldParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn starts_are_flat_row_col_pairs() {
+        let p: WorldParams =
+            serde_yaml::from_str("asv_starts: [3, 4, 5, 6]\ndrone_starts: []").expect("valid");
+        assert_eq!(p.asv_starts, vec![[3, 4], [5, 6]]);
+        assert!(p.drone_starts.is_empty());
+        // The nested form older files used still reads the same.
+        let nested: WorldParams =
+            serde_yaml::from_str("asv_starts: [[3, 4], [5, 6]]").expect("valid");
+        assert_eq!(nested.asv_starts, p.asv_starts);
+        // Written back flat, as rcl can hold it.
+        let text = serde_yaml::to_string(&p).expect("valid");
+        assert!(text.contains("asv_starts:\n- 3\n- 4\n- 5\n- 6"), "{text}");
+        let odd = serde_yaml::from_str::<WorldParams>("asv_starts: [3, 4, 5]").expect_err("odd");
+        assert!(odd.to_string().contains("even number"), "{odd}");
+    }
 
     #[test]
     fn external_vehicles_must_belong_to_the_fleet() {

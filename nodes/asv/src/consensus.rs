@@ -1,0 +1,80 @@
+//! The guided fleet's consensus: vehicles that decide in the same state plan one after the
+//! other, "optimists first", each seeing the paths of those before it as already visited.
+//!
+//! Every ASV node runs the same consensus from the same state (one TF message, the same
+//! estimate and idleness maps) and keeps its own part, so the fleet agrees without another
+//! round of messages, and two vehicles never target one cell.
+use std::collections::BTreeMap;
+
+use hetpatrol_grid::Cell;
+use hetpatrol_protocol::AgentId;
+
+use crate::{Claimed, Plan, Scene};
+
+/// A planner of one vehicle's path against the cells others claimed, that can take part in
+/// the fleet's consensus.
+pub trait PathPlanner {
+    /// The path from `from`, with `claimed` cells already reset by others and `blocked`
+    /// cells (the other vehicles and their goals) out of reach of the first move; `None` when
+    /// no first move can be made.
+    fn plan_path(
+        &self,
+        scene: &Scene<'_>,
+        from: Cell,
+        claimed: &Claimed,
+        blocked: &[Cell],
+    ) -> Option<Plan>;
+
+    /// How much the vehicle at `from` expects on its own: the consensus order, highest first.
+    fn optimism(&self, scene: &Scene<'_>, from: Cell, blocked: &[Cell]) -> f64;
+
+    /// The consensus plan of the `due` vehicles of `fleet` (every ASV's cell): in order of
+    /// [`PathPlanner::optimism`], highest first (equal ones in vehicle order, so every planner
+    /// agrees), each seeing the earlier paths as claimed and the earlier goals as blocked,
+    /// besides the other vehicles' cells and the `taken` goals of vehicles not deciding now.
+    /// A vehicle that cannot move holds (its plan's goal is its own cell, score 0).
+    fn consensus(
+        &self,
+        scene: &Scene<'_>,
+        fleet: &BTreeMap<AgentId, Cell>,
+        due: &[AgentId],
+        taken: &[Cell],
+    ) -> BTreeMap<AgentId, Plan> {
+        let blocked_for = |a: AgentId, extra: &[Cell]| -> Vec<Cell> {
+            fleet
+                .iter()
+                .filter(|&(&b, _)| b != a)
+                .map(|(_, &c)| c)
+                .chain(taken.iter().copied())
+                .chain(extra.iter().copied())
+                .collect()
+        };
+        let mut order: Vec<(f64, AgentId)> = due
+            .iter()
+            .filter_map(|&a| {
+                let from = *fleet.get(&a)?;
+                Some((self.optimism(scene, from, &blocked_for(a, &[])), a))
+            })
+            .collect();
+        order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut claimed = Claimed::new(scene.idleness.len());
+        let mut goals = Vec::new();
+        let mut plans = BTreeMap::new();
+        for (_, a) in order {
+            let Some(&from) = fleet.get(&a) else {
+                continue;
+            };
+            let plan = self
+                .plan_path(scene, from, &claimed, &blocked_for(a, &goals))
+                .unwrap_or(Plan {
+                    goal: from,
+                    score: 0.0,
+                    ends: Vec::new(),
+                });
+            claimed.add(scene, &plan);
+            goals.push(plan.goal);
+            plans.insert(a, plan);
+        }
+        plans
+    }
+}
