@@ -236,6 +236,14 @@ fn dds_fleet_reproduces_the_guided_fleet() {
 }
 
 #[test]
+fn dds_fleet_reproduces_the_uct_and_lawnmower_fleets() {
+    // UCT plans in consensus like greedy, from the same maps; the lawnmower reads no map but
+    // sweeps a band of rows that each ASV node computes from the map and the fleet's size.
+    check_identical(&["asv:planner:=mcts"], 10_006, 30);
+    check_identical(&["asv:planner:=lawnmower"], 10_007, 30);
+}
+
+#[test]
 fn dds_fleet_reproduces_a_larger_fleet() {
     check_identical(
         &[
