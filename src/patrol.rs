@@ -281,11 +281,12 @@ fn episode(fleet: &mut HeadlessBus, seed: u64, frames: usize, until_s: f64) -> R
     Ok(Episode { samples })
 }
 
-/// The episodes of one pair, in parallel.
+/// The episodes of one pair, in parallel; with `oracle` the guided planners read the truth.
 fn run_pair(
     loaded: &LoadedMap,
     params: &FleetParams,
     a: &PatrolArgs,
+    oracle: bool,
     until_s: f64,
     bar: &ProgressBar,
 ) -> Result<Vec<Episode>> {
@@ -295,7 +296,7 @@ fn run_pair(
         .map_init(
             || {
                 HeadlessBus::new(loaded.clone(), params, a.seed).map(|(mut f, _)| {
-                    f.guide_with_truth(a.estimator.as_deref() == Some(TRUTH));
+                    f.guide_with_truth(oracle);
                     f
                 })
             },
@@ -439,7 +440,7 @@ pub fn run(a: PatrolArgs) -> Result<()> {
     if runs_reference {
         reference_params.estimator.estimator = hetpatrol_estimator::select::EstimatorChoice::Miopic;
     }
-    let random_eps = run_pair(&loaded, &reference_params, &a, 0.0, &bar)?;
+    let random_eps = run_pair(&loaded, &reference_params, &a, oracle, 0.0, &bar)?;
     let mut times = BTreeMap::new();
     for f in std::iter::once(80).chain(labels.iter().copied()) {
         times.insert(f.to_string(), mean_time(&random_eps, f));
@@ -457,7 +458,7 @@ pub fn run(a: PatrolArgs) -> Result<()> {
             random_eps.clone()
         } else {
             bar.set_message(key.clone());
-            run_pair(&loaded, &with(ap, dp), &a, until_s, &bar)?
+            run_pair(&loaded, &with(ap, dp), &a, oracle, until_s, &bar)?
         };
         let short = eps
             .iter()

@@ -80,15 +80,17 @@ fn text(o: &Output) -> String {
     )
 }
 
-#[test]
-fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
-    let Some(py) = ros_python() else { return };
-    let d = domain();
+/// The default fleet (seed 10000, the miopic estimate) at `rtf` times real time on `d`, in
+/// threads of this process; stop it with the shutdown, then join the thread.
+fn default_fleet(
+    d: Discovery,
+    rtf: u32,
+) -> (LaunchPlan, Shutdown, std::thread::JoinHandle<impl Sized>) {
     let plan = LaunchPlan::load(
         None,
         &[
             "world_sim:seed:=10000".to_owned(),
-            "world_sim:real_time_factor:=500".to_owned(),
+            format!("world_sim:real_time_factor:={rtf}"),
             "estimator:estimator:=miopic".to_owned(),
         ],
     )
@@ -98,6 +100,14 @@ fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
         let (plan, sd) = (plan.clone(), sd.clone());
         std::thread::spawn(move || run_in_process(&plan, d, &sd, true))
     };
+    (plan, sd, fleet)
+}
+
+#[test]
+fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
+    let Some(py) = ros_python() else { return };
+    let d = domain();
+    let (plan, sd, fleet) = default_fleet(d, 500);
     std::thread::sleep(Duration::from_secs(2));
     let map = &plan.loaded.map;
     let land = map.rows() * map.cols() - map.water_count();
@@ -131,20 +141,7 @@ fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
 fn rclpy_reads_a_refusal_on_rosout() {
     let Some(py) = ros_python() else { return };
     let d = domain();
-    let plan = LaunchPlan::load(
-        None,
-        &[
-            "world_sim:seed:=10000".to_owned(),
-            "world_sim:real_time_factor:=100".to_owned(),
-            "estimator:estimator:=miopic".to_owned(),
-        ],
-    )
-    .unwrap();
-    let sd = Shutdown::new();
-    let fleet = {
-        let (plan, sd) = (plan.clone(), sd.clone());
-        std::thread::spawn(move || run_in_process(&plan, d, &sd, true))
-    };
+    let (_, sd, fleet) = default_fleet(d, 100);
     let out = rclpy(&py, d, "rosout_probe.py", &["30".to_owned()]);
     sd.request();
     let _ = fleet.join();

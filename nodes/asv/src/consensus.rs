@@ -78,3 +78,61 @@ pub trait PathPlanner {
         plans
     }
 }
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::testing::{open, scene};
+    use crate::{Greedy, GuidedPlanner, Mcts};
+    use hetpatrol_grid::Disk;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Every guided planner's consensus on random maps and fleets: as many plans as
+        /// vehicles, goals on water, distinct, never another vehicle's cell, and the same
+        /// plans when run again (every node must compute the same consensus).
+        #[test]
+        fn consensus_goals_are_water_distinct_free_and_reproducible(
+            seed in 0u64..500,
+            n in 1usize..6,
+        ) {
+            use rand::{Rng, SeedableRng};
+            let map = open(10);
+            let disk = Disk::new(2.0).unwrap();
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let cells = map.rows() * map.cols();
+            let importance: Vec<f32> = (0..cells).map(|_| rng.gen_range(0.0..1.0)).collect();
+            let idleness: Vec<f32> = (0..cells).map(|_| rng.gen_range(0.0..1.0)).collect();
+            let s = scene(&map, &importance, &idleness, &disk);
+            let mut fleet = BTreeMap::new();
+            while fleet.len() < n {
+                let c = Cell::new(rng.gen_range(0..10), rng.gen_range(0..10));
+                if !fleet.values().any(|&o| o == c) {
+                    fleet.insert(AgentId::asv(fleet.len() as u32), c);
+                }
+            }
+            let due: Vec<AgentId> = fleet.keys().copied().collect();
+            for planner in [
+                GuidedPlanner::Greedy(Greedy::new(2)),
+                GuidedPlanner::Mcts(Mcts::new(12, 30)),
+            ] {
+                let plans = planner.consensus(&s, &fleet, &due, &[]);
+                prop_assert_eq!(&plans, &planner.consensus(&s, &fleet, &due, &[]));
+                prop_assert_eq!(plans.len(), n);
+                let mut goals: Vec<Cell> = plans.values().map(|p| p.goal).collect();
+                for (a, p) in &plans {
+                    prop_assert!(map.is_water(p.goal));
+                    for (b, &c) in &fleet {
+                        if b != a {
+                            prop_assert_ne!(p.goal, c, "{:?} targets another vehicle's cell", planner);
+                        }
+                    }
+                }
+                goals.sort();
+                goals.dedup();
+                prop_assert_eq!(goals.len(), n, "{:?}: two vehicles target one cell", planner);
+            }
+        }
+    }
+}

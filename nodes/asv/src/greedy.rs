@@ -191,9 +191,8 @@ impl PathPlanner for Greedy {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::testing::{channel, open, scene};
+    use crate::testing::{boxed_in, channel, scene};
     use hetpatrol_protocol::AgentId;
-    use proptest::prelude::*;
     use std::collections::BTreeMap;
 
     #[test]
@@ -255,18 +254,8 @@ mod tests {
 
     #[test]
     fn land_and_other_vehicles_stop_the_first_move() {
-        let map = GridMap::from_text("1 1 0\n1 1 1\n").unwrap();
-        let disk = Disk::new(0.0).unwrap();
-        let importance = [0.0; 6];
-        let idleness = [1.0f32; 6];
-        let s = scene(&map, &importance, &idleness, &disk);
-        // Boxed in: land east, other ASVs on every water neighbour.
-        let others = [
-            Cell::new(0, 0),
-            Cell::new(1, 0),
-            Cell::new(1, 1),
-            Cell::new(1, 2),
-        ];
+        let (map, disk, others) = boxed_in();
+        let s = scene(&map, &[0.0; 6], &[1.0; 6], &disk);
         assert_eq!(
             Greedy::new(2).plan(&s, Cell::new(0, 1), &Claimed::new(6), &others),
             None
@@ -300,46 +289,5 @@ mod tests {
             Cell::new(0, 7),
             "asv_1 turns away from the claimed cell"
         );
-    }
-
-    proptest! {
-        #[test]
-        fn consensus_goals_are_water_distinct_and_free(
-            seed in 0u64..500,
-            n in 1usize..6,
-        ) {
-            use rand::{Rng, SeedableRng};
-            let map = open(10);
-            let disk = Disk::new(2.0).unwrap();
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let cells = map.rows() * map.cols();
-            let importance: Vec<f32> = (0..cells).map(|_| rng.gen_range(0.0..1.0)).collect();
-            let idleness: Vec<f32> = (0..cells).map(|_| rng.gen_range(0.0..1.0)).collect();
-            let s = scene(&map, &importance, &idleness, &disk);
-            let mut fleet = BTreeMap::new();
-            while fleet.len() < n {
-                let c = Cell::new(rng.gen_range(0..10), rng.gen_range(0..10));
-                if !fleet.values().any(|&o| o == c) {
-                    fleet.insert(AgentId::asv(fleet.len() as u32), c);
-                }
-            }
-            let due: Vec<AgentId> = fleet.keys().copied().collect();
-            let plans = Greedy::new(2).consensus(&s, &fleet, &due, &[]);
-            prop_assert_eq!(plans.len(), n);
-            let goals: Vec<Cell> = plans.values().map(|p| p.goal).collect();
-            for (a, p) in &plans {
-                prop_assert!(map.is_water(p.goal));
-                // Never another vehicle's cell.
-                for (b, &c) in &fleet {
-                    if b != a {
-                        prop_assert_ne!(p.goal, c);
-                    }
-                }
-            }
-            let mut uniq = goals.clone();
-            uniq.sort();
-            uniq.dedup();
-            prop_assert_eq!(uniq.len(), goals.len(), "two vehicles target one cell");
-        }
     }
 }

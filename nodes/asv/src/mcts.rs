@@ -251,11 +251,8 @@ impl PathPlanner for Mcts {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::testing::{channel, open, scene};
+    use crate::testing::{boxed_in, channel, scene};
     use hetpatrol_grid::{Disk, GridMap};
-    use hetpatrol_protocol::AgentId;
-    use proptest::prelude::*;
-    use std::collections::BTreeMap;
 
     #[test]
     fn one_move_deep_it_is_the_one_step_greedy_planner() {
@@ -312,58 +309,11 @@ mod tests {
 
     #[test]
     fn boxed_in_it_holds() {
-        let map = GridMap::from_text("1 1 0\n1 1 1\n").unwrap();
-        let disk = Disk::new(0.0).unwrap();
+        let (map, disk, others) = boxed_in();
         let s = scene(&map, &[0.0; 6], &[1.0; 6], &disk);
-        let others = [
-            Cell::new(0, 0),
-            Cell::new(1, 0),
-            Cell::new(1, 1),
-            Cell::new(1, 2),
-        ];
         assert_eq!(
             Mcts::new(10, 30).plan(&s, Cell::new(0, 1), &Claimed::new(6), &others),
             None
         );
-    }
-
-    proptest! {
-        #[test]
-        fn consensus_goals_are_water_distinct_free_and_reproducible(
-            seed in 0u64..200,
-            n in 1usize..6,
-        ) {
-            use rand::{Rng, SeedableRng};
-            let map = open(10);
-            let disk = Disk::new(2.0).unwrap();
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let importance: Vec<f32> = (0..100).map(|_| rng.gen_range(0.0..1.0)).collect();
-            let idleness: Vec<f32> = (0..100).map(|_| rng.gen_range(0.0..1.0)).collect();
-            let s = scene(&map, &importance, &idleness, &disk);
-            let mut fleet = BTreeMap::new();
-            while fleet.len() < n {
-                let c = Cell::new(rng.gen_range(0..10), rng.gen_range(0..10));
-                if !fleet.values().any(|&o| o == c) {
-                    fleet.insert(AgentId::asv(fleet.len() as u32), c);
-                }
-            }
-            let due: Vec<AgentId> = fleet.keys().copied().collect();
-            let planner = Mcts::new(12, 30);
-            let plans = planner.consensus(&s, &fleet, &due, &[]);
-            prop_assert_eq!(&plans, &planner.consensus(&s, &fleet, &due, &[]));
-            prop_assert_eq!(plans.len(), n);
-            let mut goals: Vec<Cell> = plans.values().map(|p| p.goal).collect();
-            for (a, p) in &plans {
-                prop_assert!(map.is_water(p.goal));
-                for (b, &c) in &fleet {
-                    if b != a {
-                        prop_assert_ne!(p.goal, c);
-                    }
-                }
-            }
-            goals.sort();
-            goals.dedup();
-            prop_assert_eq!(goals.len(), n, "two vehicles target one cell");
-        }
     }
 }

@@ -404,24 +404,29 @@ mod tests {
         }
     }
 
+    /// The test fleet's config for `agent`: 10 m cells at 2 m/s, seed 3.
+    fn config(agent: AgentId, lockstep: bool) -> AsvConfig {
+        AsvConfig {
+            agent,
+            lockstep,
+            seed: 3,
+            kinematics: Kinematics {
+                cell_size_m: 10.0,
+                asv_speed_mps: 2.0,
+                ..Kinematics::default()
+            },
+            horizon_s: 100.0,
+            rewards: RewardModel::default(),
+        }
+    }
+
     /// A planner that knows the fleet's time is 0.
     fn node(lockstep: bool) -> AsvNode {
         let mut n = AsvNode::new(
             loaded(),
             Roster::simulated(2, 1),
             AsvParams::default(),
-            AsvConfig {
-                agent: AgentId::asv(0),
-                lockstep,
-                seed: 3,
-                kinematics: Kinematics {
-                    cell_size_m: 10.0,
-                    asv_speed_mps: 2.0,
-                    ..Kinematics::default()
-                },
-                horizon_s: 100.0,
-                rewards: RewardModel::default(),
-            },
+            config(AgentId::asv(0), lockstep),
         );
         n.handle(AsvInput::Time(Stamp::ZERO), &mut Vec::new());
         n
@@ -483,18 +488,7 @@ mod tests {
                 planner: AsvPlanner::Greedy,
                 ..AsvParams::default()
             },
-            AsvConfig {
-                agent: AgentId::asv(1),
-                lockstep: true,
-                seed: 3,
-                kinematics: Kinematics {
-                    cell_size_m: 10.0,
-                    asv_speed_mps: 2.0,
-                    ..Kinematics::default()
-                },
-                horizon_s: 100.0,
-                rewards: RewardModel::default(),
-            },
+            config(AgentId::asv(1), true),
         );
         assert!(n.guided());
         let mut out = Vec::new();

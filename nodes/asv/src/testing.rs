@@ -1,5 +1,5 @@
 //! Fixtures shared by the planners' tests.
-use hetpatrol_grid::{Disk, GridMap};
+use hetpatrol_grid::{Cell, Disk, GridMap};
 
 use crate::Scene;
 
@@ -35,5 +35,20 @@ pub(crate) fn channel() -> (GridMap, Disk, [f32; 7], [f32; 7]) {
         Disk::new(1.0).expect("a valid radius"),
         [0.0, 0.2, 0.4, 0.6, 0.0, 0.0, 0.0],
         [0.5; 7],
+    )
+}
+
+/// A 2×3 lake where the ASV at (0, 1) cannot move: land east, the returned other ASVs on
+/// every water neighbour; a radius-0 disk.
+pub(crate) fn boxed_in() -> (GridMap, Disk, [Cell; 4]) {
+    (
+        GridMap::from_text("1 1 0\n1 1 1\n").expect("a valid grid"),
+        Disk::new(0.0).expect("a valid radius"),
+        [
+            Cell::new(0, 0),
+            Cell::new(1, 0),
+            Cell::new(1, 1),
+            Cell::new(1, 2),
+        ],
     )
 }
