@@ -14,8 +14,8 @@ use serde::Serialize;
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{GridMap, LoadedMap, MapSource, NoiseKind};
 
-use crate::dataset::{DatasetJob, Split};
-use crate::simulate::run_episode;
+use hetpatrol_fleet::simulate::run_episode;
+use hetpatrol_learn::dataset::{DatasetJob, Split};
 
 #[derive(Serialize)]
 struct Row {
@@ -120,7 +120,7 @@ pub fn run(
             out: dir.clone(),
             map_source: source.clone(),
         };
-        let w = crate::dataset::write(&loaded, &base, &job, false)?;
+        let w = hetpatrol_learn::dataset::write(&loaded, &base, &job, false)?;
         let events = (dataset_episodes * 321) as u64;
         rows.push(Row {
             case: format!(

@@ -7,12 +7,13 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
-use hetpatrol_grid::{LoadedMap, NoiseKind};
+use hetpatrol_grid::LoadedMap;
 use hetpatrol_protocol::AgentKind;
 
-use crate::dataset::{DatasetJob, Split};
-use crate::render::{render_png, Scene};
-use crate::simulate::{SimulateJob, Summary};
+use hetpatrol_fleet::simulate::{SimulateJob, Summary};
+use hetpatrol_fleet::ScenarioArgs;
+use hetpatrol_learn::dataset::{DatasetJob, Split};
+use hetpatrol_render::{render_png, Scene};
 
 /// Water-quality monitoring by a heterogeneous fleet of ASVs and drones.
 #[derive(Parser, Debug)]
@@ -47,77 +48,10 @@ pub enum Command {
     Launch(crate::launch::LaunchArgs),
     /// Train a VAE-UNet estimator (feature `vae`).
     #[cfg(feature = "vae")]
-    Train(crate::train::TrainArgs),
+    Train(hetpatrol_learn::train::TrainArgs),
     /// Evaluate estimators with the thesis's tests (feature `vae`).
     #[cfg(feature = "vae")]
-    Evaluate(crate::evaluate::EvaluateArgs),
-}
-
-/// The scenario every command that builds a fleet reads: map, params file, overrides and
-/// shorthand flags.
-#[derive(Args, Debug, Clone, Default)]
-pub struct ScenarioArgs {
-    /// Map: a 0/1 text grid or a GeoJSON polygon (default: the params' map_file, else the
-    /// embedded Lake Ypacaraí).
-    #[arg(long)]
-    pub map: Option<PathBuf>,
-    /// ROS 2 params file (default: the shipped params/fleet_default.yaml).
-    #[arg(long)]
-    pub params: Option<PathBuf>,
-    /// Parameter override `node:name:=value` (or `name:=value` for every node); repeatable.
-    #[arg(short = 'p', long = "param", value_name = "NODE:NAME:=VALUE")]
-    pub overrides: Vec<String>,
-    /// Drone camera noise filter: nonoise, mean or fisheye.
-    #[arg(long, value_parser = NoiseKind::parse)]
-    pub noise: Option<NoiseKind>,
-    /// Drones mark their whole camera square as visited (influence_drone_visited_map).
-    #[arg(long)]
-    pub drone_visited_square: bool,
-    /// An ASV-only fleet: one event per ASV move.
-    #[arg(long)]
-    pub no_drones: bool,
-    /// Peaks of the ground truth drift every event.
-    #[arg(long)]
-    pub dynamic: bool,
-    /// Add or remove a peak every N events.
-    #[arg(long, value_name = "N")]
-    pub peak_change: Option<u32>,
-}
-
-impl ScenarioArgs {
-    /// The parameters after the params file, `-p` overrides and then the flags.
-    pub fn params(&self) -> Result<FleetParams> {
-        let (mut p, _) = FleetParams::load(self.params.as_deref(), &self.overrides).with_context(
-            || match &self.params {
-                Some(f) => format!("parameters from {}", f.display()),
-                None => "default parameters".to_owned(),
-            },
-        )?;
-        if let Some(noise) = self.noise {
-            p.drone.noise = noise;
-        }
-        if self.drone_visited_square {
-            p.estimator.influence_drone_visited_map = true;
-        }
-        if self.dynamic {
-            p.world.ground_truth.dynamic = true;
-        }
-        if let Some(n) = self.peak_change {
-            p.world.ground_truth.peak_change = n;
-        }
-        if let Some(map) = &self.map {
-            p.world.map_file = map.display().to_string();
-        }
-        if self.no_drones {
-            p = p.without_drones();
-        }
-        Ok(p)
-    }
-
-    /// The map named by the parameters, or the embedded lake.
-    pub fn map(&self, params: &FleetParams) -> Result<LoadedMap> {
-        params.world.map_source().load().context("loading the map")
-    }
+    Evaluate(hetpatrol_learn::evaluate::EvaluateArgs),
 }
 
 /// `hetpatrol simulate`.
@@ -225,9 +159,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Launch(a) => crate::launch::run(a),
         Command::Patrol(a) => crate::patrol::run(a).map(|()| ExitCode::SUCCESS),
         #[cfg(feature = "vae")]
-        Command::Train(a) => crate::train::run(a).map(|()| ExitCode::SUCCESS),
+        Command::Train(a) => hetpatrol_learn::train::run(a).map(|()| ExitCode::SUCCESS),
         #[cfg(feature = "vae")]
-        Command::Evaluate(a) => crate::evaluate::run(a),
+        Command::Evaluate(a) => hetpatrol_learn::evaluate::run(a),
     }
 }
 
@@ -262,7 +196,7 @@ fn simulate(a: SimulateArgs) -> Result<ExitCode> {
         seed: a.seed,
     };
     let t0 = Instant::now();
-    let stats = crate::simulate::run(&loaded, &params, &job)?;
+    let stats = hetpatrol_fleet::simulate::run(&loaded, &params, &job)?;
     let summary = Summary::new(
         &stats,
         a.steps,
@@ -369,7 +303,7 @@ fn dataset(a: DatasetArgs) -> Result<ExitCode> {
         out: a.out,
         map_source: loaded.description.clone(),
     };
-    let w = crate::dataset::write(&loaded, &params, &job, !a.quiet)?;
+    let w = hetpatrol_learn::dataset::write(&loaded, &params, &job, !a.quiet)?;
     tracing::info!(
         "wrote {} and {} in {:.1} s",
         w.trajectories.display(),
@@ -397,7 +331,7 @@ pub fn render_episode(
 ) -> Result<()> {
     let (mut fleet, notes) = HeadlessBus::new(loaded.clone(), params, seed)?;
     note_starts(&notes);
-    crate::simulate::run_episode(&mut fleet, seed, steps, |_, _| {})?;
+    hetpatrol_fleet::simulate::run_episode(&mut fleet, seed, steps, |_, _| {})?;
     let obs = fleet.observations();
     let m = fleet.metrics();
     let asv_trails = fleet.trails().of_kind(AgentKind::Asv);

@@ -32,7 +32,7 @@ use hetpatrol_protocol::{AgentKind, Roster};
 use hetpatrol_shell::{Discovery, NodeSetup, Rejects, Shutdown};
 use hetpatrol_world::WorldNode;
 
-use crate::render::{render_png, Scene};
+use hetpatrol_render::{render_png, Scene};
 
 /// A duration on the command line: seconds, or with a unit (`90s`, `30m`, `6h`).
 pub fn parse_duration(s: &str) -> Result<f64, String> {

@@ -22,13 +22,11 @@ use anyhow::{ensure, Context, Result};
 use clap::Args;
 use hetpatrol_asv::AsvPlanner;
 use hetpatrol_drone::DronePlanner;
-use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_fleet::{FleetParams, HeadlessBus, ScenarioArgs};
 use hetpatrol_grid::LoadedMap;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
-
-use crate::cli::ScenarioArgs;
 
 /// Which ground truth the episodes use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
@@ -508,7 +506,7 @@ pub fn run(a: PatrolArgs) -> Result<()> {
         random_frame_times: times,
     };
     if let Some(path) = &a.plot {
-        crate::render::plot_lines(
+        hetpatrol_render::plot_lines(
             path,
             "ASV weighted idleness Σ w_A·GT / |water|",
             "sim time (h)",

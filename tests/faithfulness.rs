@@ -1,8 +1,8 @@
 //! The headless fleet reproduces the reference runs: 4 ASVs + 1 drone, NoNoise, static truth,
 //! on the reference grid, seeds from 10000. Targets and tolerances are those of the
 //! simulation-cores issue (#2), measured on the reference implementation.
-use hetpatrol::simulate::{run, SimulateJob, Summary};
 use hetpatrol_estimator::EstimatorChoice;
+use hetpatrol_fleet::simulate::{run, SimulateJob, Summary};
 use hetpatrol_grid::LoadedMap;
 
 use crate::util::{reference_map, reference_params};

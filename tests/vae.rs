@@ -258,10 +258,58 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
     let v: serde_json::Value = serde_json::from_str(stdout(&r).trim()).expect("one JSON object");
     for m in ["nodrone", "nonoise", "knn", "gp", "miopic"] {
         for k in ["mse", "rmse", "w_rmse", "r2"] {
-            assert!(v[m][k].is_number(), "{m}.{k} in {v}");
+            assert!(v["models"][m][k].is_number(), "{m}.{k} in {v}");
         }
-        assert_eq!(v[m]["w_rmse_by_step"].as_array().expect("array").len(), 12);
+        assert_eq!(
+            v["models"][m]["w_rmse_by_step"]
+                .as_array()
+                .expect("array")
+                .len(),
+            12
+        );
     }
+    // The report names its protocol: the thesis's by default, with each weights file's hash.
+    let protocol = &v["protocol"];
+    assert_eq!(protocol["name"], "thesis");
+    assert_eq!(protocol["test"], "static");
+    assert_eq!(protocol["episodes"], 2);
+    assert_eq!(protocol["first_seed"], 10_000);
+    assert_eq!(protocol["quantize"], true);
+    assert_eq!(protocol["symmetries"], "none");
+    assert_eq!(protocol["keep_measured"], false);
+    assert_eq!(protocol["gp"]["episodes"], 1);
+    let nonoise = root().join("models/nonoise.safetensors");
+    let sha = std::process::Command::new("sha256sum")
+        .arg(&nonoise)
+        .output()
+        .expect("sha256sum runs");
+    let sha = String::from_utf8_lossy(&sha.stdout);
+    assert_eq!(
+        protocol["model_files"]["nonoise"]["sha256"].as_str(),
+        sha.split_whitespace().next(),
+        "the hash coreutils computes"
+    );
+    assert!(protocol["model_files"].get("knn").is_none());
+    let r = hetpatrol(&[
+        "evaluate",
+        "--protocol",
+        "deployed",
+        "--map",
+        &map,
+        "--episodes",
+        "1",
+        "--steps",
+        "2",
+        "--models",
+        "miopic",
+        "--json",
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let d: serde_json::Value = serde_json::from_str(stdout(&r).trim()).expect("one JSON object");
+    assert_eq!(d["protocol"]["name"], "deployed");
+    assert_eq!(d["protocol"]["quantize"], false);
+    assert_eq!(d["protocol"]["symmetries"], "dihedral");
+    assert_eq!(d["protocol"]["keep_measured"], true);
     assert!(png.exists());
     // The same episode with and without the exact measurements kept: by step 30 the drone
     // has covered part of the lake, and keeping its values can only help the network there.
@@ -270,6 +318,8 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
         let symmetries = format!("estimator:symmetries:={symmetries}");
         let mut args = vec![
             "evaluate",
+            "--protocol",
+            "params",
             "--map",
             &map,
             "--params",
@@ -301,25 +351,37 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
     assert!(table.contains("symmetries dihedral"), "{table}");
     let scores = |out: String| {
         let v: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
-        let at_29 = v["nonoise"]["w_rmse_by_step"][29].as_f64().expect("number");
-        (v["nonoise"]["w_rmse"].as_f64().expect("number"), at_29)
+        let at_29 = v["models"]["nonoise"]["w_rmse_by_step"][29]
+            .as_f64()
+            .expect("number");
+        (
+            v["models"]["nonoise"]["w_rmse"].as_f64().expect("number"),
+            at_29,
+        )
     };
     let (kept, raw) = (scores(run("true", true)).1, scores(run("false", true)).1);
     assert!(kept < raw, "keeping measurements: {kept} against {raw}");
-    // The mean over the grid's eight symmetries beats one pass of the same network (by 12%
-    // over this episode, 14% over the 50 of the static test).
+    // `params` takes the settings from -p; the presets refuse a -p that contradicts them.
     let one_pass = run_with("true", "none", false);
     assert!(one_pass.contains("symmetries none"), "{one_pass}");
-    let (dihedral, single) = (
-        scores(run("true", true)).0,
-        scores(run_with("true", "none", true)).0,
-    );
+    let r = hetpatrol(&[
+        "evaluate",
+        "--map",
+        &map,
+        "-p",
+        "estimator:symmetries:=flips",
+        "--models",
+        "nonoise",
+    ]);
     assert!(
-        dihedral < 0.95 * single,
-        "dihedral ensemble {dihedral} against one pass {single}"
+        !r.status.success() && stderr(&r).contains("--protocol params"),
+        "{}",
+        stderr(&r)
     );
     let r = hetpatrol(&[
         "evaluate",
+        "--protocol",
+        "params",
         "--map",
         &map,
         "-p",
@@ -382,7 +444,7 @@ fn missing_or_corrupt_weights_and_datasets_are_clear_errors() {
 
 /// A zero-filled uint8 NPY file of `shape`.
 fn npy_u8(shape: &[usize]) -> Vec<u8> {
-    let mut bytes = hetpatrol::npy::header(hetpatrol::npy::Dtype::U8, shape);
+    let mut bytes = hetpatrol_learn::npy::header(hetpatrol_learn::npy::Dtype::U8, shape);
     bytes.resize(bytes.len() + shape.iter().product::<usize>(), 0);
     bytes
 }

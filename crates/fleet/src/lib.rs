@@ -8,6 +8,9 @@
 //! * [`HeadlessBus`] — the world, one planner per vehicle, the drones' cameras, the estimator
 //!   and the coordinator, each the same handler its ROS 2 node runs, routed here in a fixed
 //!   order instead of over DDS: the one code path behind simulation, datasets and training.
+//! * [`simulate`] — episodes of the headless fleet, run in parallel, and their statistics.
+//! * [`ScenarioArgs`] — the map, params file and overrides every command that builds a fleet
+//!   reads from its command line.
 //!
 //! ```
 //! use hetpatrol_fleet::{FleetParams, HeadlessBus};
@@ -26,6 +29,9 @@
 
 mod bus;
 mod params;
+mod scenario;
+pub mod simulate;
 
 pub use bus::{BusError, HeadlessBus};
 pub use params::{FleetParams, ParamsError, NODES};
+pub use scenario::ScenarioArgs;

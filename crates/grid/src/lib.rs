@@ -37,6 +37,7 @@ mod score;
 mod seed;
 mod source;
 mod text;
+pub mod uint8;
 mod visited;
 
 pub use cell::{Cell, Heading};

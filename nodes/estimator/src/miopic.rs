@@ -168,6 +168,17 @@ impl Observations {
         self.visited.mark_snapshot(map, p.centre);
     }
 
+    /// These observations as the thesis's NPY frames hold them: every miopic value cut to
+    /// `⌊255·x⌋ / 255` (the visited mask, 0 or 1, is unchanged). The thesis trained and
+    /// scored its networks on such frames, so its protocol feeds them.
+    pub fn quantized(&self) -> Observations {
+        let mut q = self.clone();
+        for v in &mut q.miopic {
+            *v = hetpatrol_grid::uint8::round_trip(*v);
+        }
+        q
+    }
+
     /// The miopic map, row-major.
     pub fn miopic(&self) -> &[f32] {
         &self.miopic
@@ -254,6 +265,20 @@ mod tests {
         assert_eq!(exact, [30, 31, 32, 39, 40, 41, 48, 49, 50]);
         let all_blurred = Measurement::SharpCentre { inner: 8 };
         assert!((0..81).all(|k| !all_blurred.is_exact(9, k)));
+    }
+
+    #[test]
+    fn quantized_floors_values_and_keeps_the_rest() {
+        let (map, mut o) = obs(MiopicMode::Miopic, false);
+        o.ingest_sample(&map, &sample(0, 0, 1, Cell::new(1, 1), 0.5));
+        o.ingest_sample(&map, &sample(1, 0, 1, Cell::new(3, 4), 1.0));
+        let q = o.quantized();
+        // 255·0.5 = 127.5 → 127; 1.0 stays 1.0; unpainted cells stay 0.
+        assert_eq!(q.miopic()[5 + 1], 127.0 / 255.0);
+        assert_eq!(q.miopic()[3 * 5 + 4], 1.0);
+        assert_eq!(q.miopic()[4], 0.0);
+        assert_eq!(q.exact(), o.exact());
+        assert_eq!(q.visited().count(), o.visited().count());
     }
 
     #[test]

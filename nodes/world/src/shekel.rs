@@ -1,9 +1,12 @@
 //! The Shekel ground truth: algae concentration as a sum of peaks (SYSTEM.md §2).
 //!
 //! `f(p) = Σ_i 1 / (C_i + ‖p − A_i‖²)` over water cells, min–max normalised to [0, 1] over
-//! water, 0 on land. Coordinates are in Shekel units over the lake's bounding box, whose
-//! shorter side spans 10 units — both axes scaled by the same factor (the reference divides
-//! each axis by the other's size, a defect we do not reproduce).
+//! water, 0 on land. Coordinates are in Shekel units over the map's grid, whose shorter side
+//! spans 10 units, and peak centres are uniform over the whole grid: the reference's box
+//! (`[cols/rows·10, 10]` on its 57×60 grid), so peaks have its widths in cells and can sit
+//! over the shore. Both axes are scaled by the same factor; the reference divides the row
+//! axis by the column count, a defect we do not reproduce, which leaves its peaks 5% wider
+//! north–south than ours.
 use hetpatrol_grid::{Cell, Field, GridMap};
 use hetpatrol_params::Invalid;
 use rand::Rng;
@@ -11,7 +14,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-/// Span of the shorter side of the lake's bounding box, in Shekel units.
+/// Span of the grid's shorter side, in Shekel units.
 const SHORT_SIDE_UNITS: f64 = 10.0;
 
 /// Ground-truth parameters (`world_sim.ground_truth.*`).
@@ -79,7 +82,7 @@ pub struct GroundTruth {
     cols: usize,
     /// Row-major index and Shekel coordinates of every water cell.
     water: Vec<(usize, f64, f64)>,
-    /// Extent of the bounding box in Shekel units, `(x, y)`.
+    /// Extent of the grid in Shekel units, `(x, y)`: where peak centres are drawn.
     extent: (f64, f64),
     peaks: Vec<Peak>,
     field: Field,
@@ -91,20 +94,15 @@ pub struct GroundTruth {
 impl GroundTruth {
     /// Draws a new ground truth over `map` from `seed`.
     pub fn new(map: &GridMap, params: ShekelParams, seed: u64) -> GroundTruth {
-        let (r0, c0, r1, c1) = map.water_bounds();
-        let h = f64::from(r1 - r0 + 1);
-        let w = f64::from(c1 - c0 + 1);
+        let h = map.rows() as f64;
+        let w = map.cols() as f64;
         let scale = SHORT_SIDE_UNITS / h.min(w);
         let water = map
             .water_cells()
             .iter()
             .map(|c| {
                 let i = c.row as usize * map.cols() + c.col as usize;
-                (
-                    i,
-                    f64::from(c.col - c0) * scale,
-                    f64::from(c.row - r0) * scale,
-                )
+                (i, f64::from(c.col) * scale, f64::from(c.row) * scale)
             })
             .collect::<Vec<_>>();
         let mut gt = GroundTruth {
@@ -284,21 +282,54 @@ mod tests {
                 c: 2.0,
             },
         ]);
-        // 10 water columns × 10 rows: the shorter side is 10 cells, so 1 unit per cell.
+        // A 10 × 12 grid: the shorter side is 10 cells, so 1 unit per cell, counted from
+        // the grid's corner (the land column 0 included).
         let f = |x: f64, y: f64| {
             1.0 / (1.0 + x * x + y * y) + 1.0 / (2.0 + (x - 9.0).powi(2) + (y - 4.0).powi(2))
         };
         let vals: Vec<f64> = (0..10)
-            .flat_map(|r| (0..10).map(move |c| f(f64::from(c), f64::from(r))))
+            .flat_map(|r| (1..=10).map(move |c| f(f64::from(c), f64::from(r))))
             .collect();
         let lo = vals.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = vals.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let expect = (f(3.0, 2.0) - lo) / (hi - lo);
+        let expect = (f(4.0, 2.0) - lo) / (hi - lo);
         assert!((f64::from(gt.value(Cell::new(2, 4))) - expect).abs() < 1e-6);
         assert_eq!(gt.value(Cell::new(2, 0)), 0.0, "land is 0");
         assert_eq!(gt.value(Cell::new(-1, 3)), 0.0, "off the grid is 0");
         let max = gt.values().iter().cloned().fold(0.0f32, f32::max);
         assert!((max - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn centres_are_uniform_over_the_reference_box() {
+        // On the reference's 57 × 60 grid its centres are `rand(n, 2) · [60/57·10, 10]`
+        // (reference notes §2.1): the whole grid, the shore included.
+        let map = GridMap::from_text(&format!("{}\n", vec!["1"; 60].join(" ")).repeat(57))
+            .expect("valid");
+        let (xs, ys): (Vec<f64>, Vec<f64>) = (0..300)
+            .flat_map(|seed| {
+                GroundTruth::new(&map, ShekelParams::default(), seed)
+                    .peaks()
+                    .to_vec()
+            })
+            .map(|p| (p.x, p.y))
+            .unzip();
+        let (bx, by) = (60.0 / 57.0 * 10.0, 10.0);
+        assert!(xs.iter().all(|x| (0.0..bx).contains(x)));
+        assert!(ys.iter().all(|y| (0.0..by).contains(y)));
+        let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+        let min = |v: &[f64]| v.iter().cloned().fold(f64::INFINITY, f64::min);
+        // Over about a thousand draws each end of the box is reached to within 1%.
+        assert!(max(&xs) > 0.99 * bx && min(&xs) < 0.01 * bx);
+        assert!(max(&ys) > 0.99 * by && min(&ys) < 0.01 * by);
+        // The cell (r, c) sits at (c, r) · 10/57: the last row at 56·10/57, not 56·10/60.
+        let mut gt = GroundTruth::new(&map, ShekelParams::default(), 0);
+        gt.set_peaks(vec![Peak {
+            x: 0.0,
+            y: 56.0 * 10.0 / 57.0,
+            c: 1.0,
+        }]);
+        assert_eq!(gt.value(Cell::new(56, 0)), 1.0, "the peak's own cell");
     }
 
     #[test]

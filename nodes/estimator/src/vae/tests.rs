@@ -301,8 +301,9 @@ fn the_symmetry_ensemble_commutes_with_mirroring_and_transposing() {
         ("transpose", |r, c, _, _| (c, r)),
     ];
     let estimate = |est: &mut VaeEstimator, mv: Option<Move>| {
+        // A move transposes when stepping one column changes the row.
         let (th, tw) = match mv {
-            Some(m) if m(0, 1, h, w) == (1, 0) => (w, h),
+            Some(m) if m(0, 0, h, w).0 != m(0, 1, h, w).0 => (w, h),
             _ => (h, w),
         };
         let at = |r: usize, c: usize| {
@@ -379,6 +380,35 @@ fn the_symmetry_ensemble_commutes_with_mirroring_and_transposing() {
             largest_gap(&n0, &n1)
         );
     }
+    // The ensemble is the plain mean of one pass over each of the eight symmetric lakes.
+    // That is what makes it safe: the squared error of a mean is at most the mean of the
+    // squared errors (convexity), whatever the truth, so it never does worse than the
+    // average single pass.
+    let dihedral_group: [Move; 8] = [
+        |r, c, _, _| (r, c),
+        |r, c, _, w| (r, w - 1 - c),
+        |r, c, h, _| (h - 1 - r, c),
+        |r, c, h, w| (h - 1 - r, w - 1 - c),
+        |r, c, _, _| (c, r),
+        |r, c, h, _| (c, h - 1 - r),
+        |r, c, _, w| (w - 1 - c, r),
+        |r, c, h, w| (w - 1 - c, h - 1 - r),
+    ];
+    est.symmetries = Symmetries::None;
+    let passes: Vec<Vec<f32>> = dihedral_group
+        .iter()
+        .map(|&m| estimate(&mut est, Some(m)).0)
+        .collect();
+    let mean_of_passes: Vec<f32> = (0..h * w)
+        .map(|i| passes.iter().map(|p| p[i]).sum::<f32>() / 8.0)
+        .collect();
+    est.symmetries = Symmetries::Dihedral;
+    let (ensemble, _) = estimate(&mut est, None);
+    assert!(
+        largest_gap(&ensemble, &mean_of_passes) < 1e-5,
+        "dihedral against the mean of eight passes: {}",
+        largest_gap(&ensemble, &mean_of_passes)
+    );
     // Flips alone handle the mirror, not the transpose.
     est.symmetries = Symmetries::Flips;
     let (f0, _) = estimate(&mut est, None);

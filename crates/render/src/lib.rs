@@ -728,6 +728,96 @@ pub fn plot_lines(
     Ok(())
 }
 
+/// Draws grouped bars to a PNG: one group per name in `groups`, one bar per series in each
+/// (a missing value leaves its slot empty), so figures of one kind stand side by side.
+pub fn plot_bars(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    groups: &[String],
+    series: &[(String, Vec<Option<f64>>)],
+) -> Result<()> {
+    use plotters::prelude::*;
+    if series.iter().any(|(name, v)| v.len() != groups.len() || name.is_empty()) {
+        bail!("plot_bars: every series needs a name and one value per group");
+    }
+    let text = fonts_ready();
+    let top = series
+        .iter()
+        .flat_map(|s| s.1.iter().flatten())
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    let top = if top > 0.0 { top * 1.12 } else { 1.0 };
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(255, 127, 14),
+        RGBColor(44, 160, 44),
+        RGBColor(214, 39, 40),
+        RGBColor(148, 103, 189),
+    ];
+    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let mut b = ChartBuilder::on(&root);
+    b.margin(12);
+    if text {
+        b.caption(title, ("sans-serif", 20))
+            .x_label_area_size(36)
+            .y_label_area_size(64);
+    }
+    let n = groups.len().max(1);
+    let mut chart = b
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0.0..top)
+        .map_err(|e| anyhow!("{e}"))?;
+    if text {
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|v| {
+                let k = v.round();
+                if (v - k).abs() < 1e-6 && k >= 0.0 {
+                    groups.get(k as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(y_label)
+            .y_label_formatter(&|v| tick_label(*v))
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    // Bars fill 80% of each group's slot.
+    let width = 0.8 / series.len().max(1) as f64;
+    for (k, (name, values)) in series.iter().enumerate() {
+        let c = colours[k % colours.len()];
+        let left = |g: usize| g as f64 - 0.4 + k as f64 * width;
+        let bars = values.iter().enumerate().filter_map(|(g, v)| {
+            v.filter(|v| v.is_finite()).map(|v| {
+                Rectangle::new([(left(g), 0.0), (left(g) + width * 0.92, v)], c.filled())
+            })
+        });
+        let drawn = chart.draw_series(bars).map_err(|e| anyhow!("{e}"))?;
+        if text {
+            drawn
+                .label(name.as_str())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
+        }
+    }
+    if text {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    root.present()
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -982,6 +1072,23 @@ mod tests {
             assert!(l.width <= 4000 && l.height <= 4000, "{l:?}");
             assert!(l.map_w >= 1 && l.map_h >= 1);
         }
+    }
+
+    #[test]
+    fn bars_write_a_png_and_refuse_ragged_series() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("bars.png");
+        let groups = vec!["NoNoise".to_owned(), "NoDrone".to_owned()];
+        let series = vec![
+            ("ours".to_owned(), vec![Some(0.02), Some(0.035)]),
+            ("thesis".to_owned(), vec![Some(0.0078), None]),
+        ];
+        plot_bars(&path, "W_RMSE", "W_RMSE", &groups, &series).expect("bars");
+        let bytes = std::fs::read(&path).expect("png written");
+        assert_eq!(png_size(&bytes), (900, 520));
+        let ragged = vec![("ours".to_owned(), vec![Some(0.02)])];
+        let err = plot_bars(&path, "W_RMSE", "W_RMSE", &groups, &ragged).expect_err("ragged");
+        assert!(err.to_string().contains("one value per group"), "{err}");
     }
 
     #[test]

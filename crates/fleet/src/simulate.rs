@@ -1,8 +1,8 @@
 //! Episodes of the headless fleet and the statistics `hetpatrol simulate` reports.
 use std::time::Instant;
 
+use crate::{FleetParams, HeadlessBus};
 use anyhow::Result;
-use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::LoadedMap;
 use rayon::prelude::*;
 use serde::Serialize;

@@ -11,13 +11,13 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
-use hetpatrol_grid::LoadedMap;
+use hetpatrol_grid::{uint8, LoadedMap};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::npy::{Dtype, NpyWriter};
-use crate::simulate::run_episode;
+use hetpatrol_fleet::simulate::run_episode;
 
 /// Which split: seeds 0.. (train), 20000.. (validation), 10000.. (test).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
@@ -119,11 +119,6 @@ pub struct Written {
     pub seconds: f64,
 }
 
-fn quantise(x: f32) -> u8 {
-    // ⌊255·x⌋ as the thesis stores it; NaN and out-of-range values are clamped, never wrapped.
-    (255.0 * x).clamp(0.0, 255.0) as u8
-}
-
 /// One episode's frames and ground truths, encoded.
 fn episode_bytes(
     fleet: &mut HeadlessBus,
@@ -143,9 +138,9 @@ fn episode_bytes(
                 .iter()
                 .map(|&v| if v { 255u8 } else { 0 }),
         );
-        frames.extend(obs.miopic().iter().map(|&x| quantise(x)));
+        frames.extend(obs.miopic().iter().map(|&x| uint8::encode(x)));
         if moving_truth || t == 0 {
-            gts.extend(f.world().truth().values().iter().map(|&x| quantise(x)));
+            gts.extend(f.world().truth().values().iter().map(|&x| uint8::encode(x)));
         }
     })?;
     Ok((frames, gts))
@@ -281,19 +276,4 @@ fn file_name(p: &Path) -> String {
     p.file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantise_floors_and_clamps() {
-        assert_eq!(quantise(1.0), 255);
-        assert_eq!(quantise(0.5), 127);
-        assert_eq!(quantise(0.0), 0);
-        assert_eq!(quantise(f32::NAN), 0);
-        assert_eq!(quantise(-1.0), 0);
-        assert_eq!(quantise(7.0), 255);
-    }
 }

@@ -27,12 +27,12 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use tracing::{info, warn};
 
-use crate::adam::Adam;
-use crate::cli::ScenarioArgs;
-use crate::npy::{read_info, Dtype};
-use crate::render::plot_lines;
-use hetpatrol_fleet::{FleetParams, HeadlessBus};
+use hetpatrol_fleet::{FleetParams, HeadlessBus, ScenarioArgs};
 use hetpatrol_grid::LoadedMap;
+use hetpatrol_render::plot_lines;
+
+use crate::adam::Adam;
+use crate::npy::{read_info, Dtype};
 
 /// Frames of an episode are drawn from events 0..=320 (321 frames, SYSTEM.md §8).
 pub const EPISODE_FRAMES: usize = 321;
@@ -315,6 +315,12 @@ fn episode_lake(
             (Arc::new(map), p)
         }
     }
+}
+
+/// The lake kind of generated batch `batch` (counted from the start of the run, so a resumed
+/// run carries on the same rotation): the kinds take turns, one batch each.
+fn batch_lake_kind(kinds: &[LakeKind], batch: u64) -> &LakeKind {
+    &kinds[(batch % kinds.len() as u64) as usize]
 }
 
 /// A generated batch: `episodes` fresh episodes on one lake kind, `per_episode` frames each
@@ -808,26 +814,23 @@ pub fn run(a: TrainArgs) -> Result<()> {
         };
         let mut next = state.episodes;
         let batch = a.batch;
-        std::thread::spawn(move || {
-            for b in 0u64.. {
-                let kind =
-                    &kinds[((next / per_batch_eps as u64 + b) % kinds.len() as u64) as usize];
-                let r = generate_batch(
-                    kind,
-                    &params,
-                    &shape,
-                    TRAIN_SEED0 + next,
-                    per_batch_eps,
-                    fpe,
-                )
-                .map(|mut f| {
-                    f.truncate(batch);
-                    f
-                });
-                next += per_batch_eps as u64;
-                if tx.send(r).is_err() {
-                    break;
-                }
+        std::thread::spawn(move || loop {
+            let kind = batch_lake_kind(&kinds, next / per_batch_eps as u64);
+            let r = generate_batch(
+                kind,
+                &params,
+                &shape,
+                TRAIN_SEED0 + next,
+                per_batch_eps,
+                fpe,
+            )
+            .map(|mut f| {
+                f.truncate(batch);
+                f
+            });
+            next += per_batch_eps as u64;
+            if tx.send(r).is_err() {
+                break;
             }
         });
         Some(rx)
@@ -1138,6 +1141,59 @@ mod tests {
         assert_eq!(run_progress(None, None, None), 0.0);
         assert_eq!(run_progress(Some(0.2), Some(0.6), None), 0.6);
         assert_eq!(run_progress(Some(1.4), None, None), 1.0);
+    }
+
+    #[test]
+    fn consecutive_batches_take_every_lake_kind_in_turn() {
+        let fixed = Arc::new(hetpatrol_grid::default_lake().clone());
+        for spec in ["embedded,random", "embedded,random,random", "random"] {
+            let kinds = parse_lakes(spec, fixed.clone()).expect("valid");
+            let names: Vec<&str> = (0..6)
+                .map(|b| match batch_lake_kind(&kinds, b) {
+                    LakeKind::Fixed(_) => "embedded",
+                    LakeKind::Random => "random",
+                })
+                .collect();
+            let expected: Vec<&str> = spec.split(',').cycle().take(6).collect();
+            assert_eq!(names, expected, "--lakes {spec}");
+        }
+    }
+
+    #[test]
+    fn random_kind_batches_are_on_generated_lakes() {
+        let fixed = Arc::new(hetpatrol_grid::default_lake().clone());
+        let params = FleetParams::defaults().expect("shipped defaults");
+        let shape = LakeShape {
+            rows: (32, 40),
+            cols: (32, 40),
+            ..LakeShape::default()
+        };
+        let mut shapes = std::collections::BTreeSet::new();
+        for first_seed in [TRAIN_SEED0, TRAIN_SEED0 + 2, TRAIN_SEED0 + 4] {
+            let frames = generate_batch(&LakeKind::Random, &params, &shape, first_seed, 2, 1)
+                .expect("batch");
+            assert_eq!(frames.len(), 2);
+            for (frame, map) in &frames {
+                let (r, c) = map.shape();
+                assert!((32..=40).contains(&r) && (32..=40).contains(&c), "{r}×{c}");
+                assert_eq!(frame.truth.len(), r * c);
+                shapes.insert((r, c));
+            }
+        }
+        assert!(
+            shapes.len() > 1,
+            "lake sizes vary between batches: {shapes:?}"
+        );
+        let fixed_batch = generate_batch(
+            &LakeKind::Fixed(fixed.clone()),
+            &params,
+            &shape,
+            TRAIN_SEED0,
+            1,
+            1,
+        )
+        .expect("batch");
+        assert!(Arc::ptr_eq(&fixed_batch[0].1, &fixed));
     }
 
     #[test]

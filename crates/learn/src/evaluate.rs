@@ -8,8 +8,15 @@
 //! every model sees the same ground truths and the ASV paths of the same seeds.
 //! Metrics are per frame on water cells, then averaged over all frames; the per-step curve
 //! is the mean over episodes per step.
+//!
+//! The [`ProtocolKind`] says how estimates are made and scored. `thesis` (the default) is how
+//! the thesis scored its networks: one `imagine(10)` pass of the network alone, on frames
+//! and truths cut to uint8 as its NPY datasets held them. `deployed` is what the estimator
+//! node publishes: measured cells kept, the mean over the grid's eight symmetries, full
+//! precision. Every report names its protocol, with the hash of each model file.
+use std::collections::BTreeMap;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
@@ -20,13 +27,14 @@ use hetpatrol_estimator::vae::{
 };
 use hetpatrol_estimator::{score, select, Estimator, EstimatorChoice, EstimatorParams, Symmetries};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
-use hetpatrol_grid::{GridMap, LoadedMap, NoiseKind};
+use hetpatrol_grid::{uint8, GridMap, LoadedMap, NoiseKind};
 use rayon::prelude::*;
 use serde::Serialize;
 use tracing::info;
 
-use crate::cli::ScenarioArgs;
-use crate::render::plot_lines;
+use hetpatrol_fleet::ScenarioArgs;
+use hetpatrol_render::{plot_bars, plot_lines};
+
 use crate::train::ScoreMean;
 
 /// The four tests of thesis §4.4.
@@ -50,6 +58,89 @@ impl TestKind {
             _ => (20, 3001),
         }
     }
+}
+
+/// How estimates are made and scored.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ProtocolKind {
+    /// The thesis's: the network alone, one pass, uint8-quantised frames and truths.
+    Thesis,
+    /// The estimator node's defaults: measured cells kept, eight symmetries, full precision.
+    Deployed,
+    /// `estimator:keep_measured` and `estimator:symmetries` as the params and `-p` set them.
+    Params,
+}
+
+impl ProtocolKind {
+    /// `(keep_measured, symmetries, quantize)`, or `None` to take them from the params.
+    fn settings(self) -> Option<(bool, Symmetries, bool)> {
+        match self {
+            ProtocolKind::Thesis => Some((false, Symmetries::None, true)),
+            ProtocolKind::Deployed => Some((true, Symmetries::Dihedral, false)),
+            ProtocolKind::Params => None,
+        }
+    }
+}
+
+/// The protocol of a report: enough to reproduce it, and to tell two reports apart.
+#[derive(Clone, Debug, Serialize)]
+pub struct Protocol {
+    /// `thesis`, `deployed` or `params`.
+    pub name: ProtocolKind,
+    /// Which test.
+    pub test: TestKind,
+    /// Episodes per model (the GP may score fewer: see `gp_episodes`).
+    pub episodes: usize,
+    /// Steps per episode.
+    pub steps: usize,
+    /// Seed of the first episode.
+    pub first_seed: u64,
+    /// Frames and truths cut to `⌊255·x⌋ / 255` before estimating and scoring.
+    pub quantize: bool,
+    /// The grid symmetries a VAE-UNet estimate averages.
+    pub symmetries: Symmetries,
+    /// Whether exact measurements overwrite the estimate.
+    pub keep_measured: bool,
+    /// Prior samples per VAE-UNet estimate.
+    pub samples: i64,
+    /// The map, as loaded.
+    pub map: String,
+    /// Water cells of the map.
+    pub water_cells: usize,
+    /// GP episodes and step stride, when the GP is scored.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gp: Option<GpSubset>,
+    /// The weights file of each network model and its SHA-256.
+    pub model_files: BTreeMap<String, ModelFile>,
+}
+
+/// The GP's thinned evaluation.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct GpSubset {
+    /// Episodes.
+    pub episodes: usize,
+    /// Every this many steps.
+    pub stride: usize,
+}
+
+/// A weights file and its SHA-256, hex.
+#[derive(Clone, Debug, Serialize)]
+pub struct ModelFile {
+    /// Path as given.
+    pub file: String,
+    /// SHA-256 of its bytes.
+    pub sha256: String,
+}
+
+/// SHA-256 of a file, hex.
+fn sha256_hex(path: &Path) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// `hetpatrol evaluate`.
@@ -86,12 +177,24 @@ pub struct EvaluateArgs {
     /// First test seed.
     #[arg(long, default_value_t = 10_000)]
     pub seed: u64,
-    /// Print one JSON object keyed by model name instead of tables.
+    /// How estimates are made and scored: `thesis` (network alone, one pass, uint8 frames),
+    /// `deployed` (the estimator node's defaults) or `params` (`estimator:keep_measured`
+    /// and `estimator:symmetries` from the params and `-p`).
+    #[arg(long, value_enum, default_value = "thesis")]
+    pub protocol: ProtocolKind,
+    /// Cut frames and truths to uint8 (`⌊255·x⌋`) as the thesis's datasets did (default: on
+    /// for `--protocol thesis`, off otherwise).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    pub quantize: Option<bool>,
+    /// Print `{"protocol": …, "models": {name: results}}` instead of tables.
     #[arg(long)]
     pub json: bool,
     /// Draw per-step W_RMSE curves to this PNG (30-step moving average for long tests).
     #[arg(long)]
     pub plot: Option<PathBuf>,
+    /// Draw each model's W_RMSE as bars beside the thesis's to this PNG (static test).
+    #[arg(long)]
+    pub bars: Option<PathBuf>,
     /// Instead of a test, benchmark the VAE: imagine(10) latency and training samples/s.
     #[arg(long)]
     pub bench: bool,
@@ -114,10 +217,8 @@ pub struct ModelResult {
     /// Mean over episodes of W_RMSE per step (null where a step was not evaluated).
     pub w_rmse_by_step: Vec<f64>,
     /// Frames scored.
-    #[serde(skip)]
     pub frames: usize,
     /// Episodes.
-    #[serde(skip)]
     pub episodes: usize,
     /// Seconds of estimation per frame.
     #[serde(skip)]
@@ -177,6 +278,18 @@ fn make_estimator(
     Ok(est)
 }
 
+/// The weights file a model name loads, if it is a network.
+fn model_file(name: &str, a: &EvaluateArgs, params: &FleetParams) -> Option<PathBuf> {
+    match name {
+        "nodrone" | "nonoise" | "fisheye" | "mean" => Some(select::shipped_model_path(
+            Path::new(&a.models_dir),
+            params.drones(),
+        )),
+        other if other.ends_with(".safetensors") => Some(PathBuf::from(other)),
+        _ => None,
+    }
+}
+
 /// Scores one model on `episodes` test episodes.
 #[allow(clippy::too_many_arguments)]
 fn evaluate_model(
@@ -187,6 +300,7 @@ fn evaluate_model(
     episodes: usize,
     steps: usize,
     stride: usize,
+    quantize: bool,
 ) -> Result<ModelResult> {
     // Fail early, on the caller's thread, with the file name.
     drop(make_estimator(name, a, params)?);
@@ -201,15 +315,25 @@ fn evaluate_model(
             let mut acc = ScoreMean::default();
             let mut curve = vec![f64::NAN; steps];
             let mut secs = 0.0;
+            let mut truth_u8 = Vec::new();
             for (t, slot) in curve.iter_mut().enumerate() {
                 fleet.step()?;
                 if t % stride != 0 {
                     continue;
                 }
+                let truth = fleet.world().truth().values();
+                let (quantized, truth) = if quantize {
+                    truth_u8.clear();
+                    truth_u8.extend(truth.iter().map(|&v| uint8::round_trip(v)));
+                    (Some(fleet.observations().quantized()), &truth_u8[..])
+                } else {
+                    (None, truth)
+                };
+                let obs = quantized.as_ref().unwrap_or(fleet.observations());
                 let t0 = Instant::now();
-                let e = est.estimate(fleet.observations(), map)?;
+                let e = est.estimate(obs, map)?;
                 secs += t0.elapsed().as_secs_f64();
-                let s = score(&e.mean, fleet.world().truth().values(), map.water_mask());
+                let s = score(&e.mean, truth, map.water_mask());
                 acc.add(&s);
                 *slot = s.w_rmse;
             }
@@ -290,6 +414,26 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         "--episodes and --steps must be at least 1"
     );
     let mut base = a.fleet.params()?;
+    let quantize = match a.protocol.settings() {
+        Some((keep_measured, symmetries, quantize)) => {
+            // A preset that quietly overrode the user's own setting would report numbers for
+            // a protocol they did not ask for.
+            if let Some(o) = a.fleet.overrides.iter().find(|o| {
+                let name = o.split(":=").next().unwrap_or_default();
+                name.ends_with("keep_measured") || name.ends_with("symmetries")
+            }) {
+                bail!(
+                    "-p {o} conflicts with --protocol {:?}, which sets keep_measured and \
+                     symmetries itself; use --protocol params to take them from -p",
+                    a.protocol
+                );
+            }
+            base.estimator.keep_measured = keep_measured;
+            base.estimator.symmetries = symmetries;
+            a.quantize.unwrap_or(quantize)
+        }
+        None => a.quantize.unwrap_or(false),
+    };
     let gt = &mut base.world.ground_truth;
     match a.test {
         TestKind::Static => {
@@ -318,24 +462,54 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         .filter(|s| !s.is_empty())
         .collect();
     ensure!(!names.is_empty(), "--models names no model");
+    let gp = GpSubset {
+        episodes: episodes.min(a.gp_episodes.max(1)),
+        stride: a.gp_stride.max(1),
+    };
+    let mut protocol = Protocol {
+        name: a.protocol,
+        test: a.test,
+        episodes,
+        steps,
+        first_seed: a.seed,
+        quantize,
+        symmetries: base.estimator.symmetries,
+        keep_measured: base.estimator.keep_measured,
+        samples: a.samples,
+        map: source.clone(),
+        water_cells: map.water_count(),
+        gp: names.iter().any(|n| n == "gp").then_some(gp),
+        model_files: BTreeMap::new(),
+    };
     let mut results: Vec<(String, ModelResult)> = Vec::new();
     for name in &names {
         let params = model_fleet(name, &base, a.fleet.noise);
         let (eps, stride) = if name == "gp" {
-            (episodes.min(a.gp_episodes.max(1)), a.gp_stride.max(1))
+            (gp.episodes, gp.stride)
         } else {
             (episodes, 1)
         };
-        let r = evaluate_model(name, &loaded, &params, &a, eps, steps, stride)?;
+        let r = evaluate_model(name, &loaded, &params, &a, eps, steps, stride, quantize)?;
+        if let Some(file) = model_file(name, &a, &params) {
+            let sha256 = sha256_hex(&file)?;
+            protocol.model_files.insert(
+                name.clone(),
+                ModelFile {
+                    file: file.display().to_string(),
+                    sha256,
+                },
+            );
+        }
         results.push((name.clone(), r));
     }
     let mut out = std::io::stdout().lock();
     if a.json {
-        let obj: serde_json::Map<String, serde_json::Value> = results
+        let models: serde_json::Map<String, serde_json::Value> = results
             .iter()
             .map(|(n, r)| Ok((n.clone(), serde_json::to_value(r)?)))
             .collect::<Result<_>>()?;
-        writeln!(out, "{}", serde_json::to_string(&obj)?)?;
+        let report = serde_json::json!({ "protocol": protocol, "models": models });
+        writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {
         let nodrone = results
             .iter()
@@ -352,6 +526,16 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             episodes,
             steps,
             a.seed
+        )?;
+        writeln!(
+            out,
+            "Protocol `{:?}`: {}",
+            a.protocol,
+            if quantize {
+                "frames and truths cut to uint8 (⌊255·x⌋), as the thesis's datasets held them."
+            } else {
+                "full-precision frames and truths."
+            }
         )?;
         writeln!(
             out,
@@ -401,14 +585,40 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
                 1e3 * r.seconds_per_frame
             )?;
         }
-        if results.iter().any(|(n, _)| n == "gp") {
+        if let Some(gp) = protocol.gp {
             writeln!(
                 out,
                 "(gp: {} episodes, every {}th step — it refits its kernel at every estimate)",
-                episodes.min(a.gp_episodes.max(1)),
-                a.gp_stride.max(1)
+                gp.episodes, gp.stride
             )?;
         }
+        for (n, f) in &protocol.model_files {
+            writeln!(out, "{n}: {} (sha256 {})", f.file, f.sha256)?;
+        }
+    }
+    if let Some(path) = &a.bars {
+        let groups: Vec<String> = results.iter().map(|(n, _)| n.clone()).collect();
+        let mut series = vec![(
+            format!("hetpatrol, {:?} protocol", a.protocol).to_lowercase(),
+            results.iter().map(|(_, r)| Some(r.w_rmse)).collect(),
+        )];
+        if a.test == TestKind::Static {
+            series.push((
+                "thesis".to_owned(),
+                results
+                    .iter()
+                    .map(|(n, _)| thesis(n).map(|t| t.2))
+                    .collect(),
+            ));
+        }
+        plot_bars(
+            path,
+            &format!("{:?} test on {source}: W_RMSE per model", a.test),
+            "W_RMSE",
+            &groups,
+            &series,
+        )?;
+        info!("wrote {}", path.display());
     }
     if let Some(path) = &a.plot {
         let smooth = steps > 500;
