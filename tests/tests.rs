@@ -13,6 +13,10 @@ mod invariants;
 // The command line: simulate, dataset, render, and bad input.
 mod cli;
 
+// The intake under fuzzing: raw and mutated CDR payloads of every inbound message type, and
+// bad values, through the subscriptions' decode and the nodes' edge conversions.
+mod fuzz;
+
 // The fleet as ROS 2 nodes over real DDS in this process (loopback only, a domain per test):
 // identical to the headless fleet, any start order, latched topics, malformed input.
 mod dds;

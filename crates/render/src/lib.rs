@@ -738,7 +738,10 @@ pub fn plot_bars(
     series: &[(String, Vec<Option<f64>>)],
 ) -> Result<()> {
     use plotters::prelude::*;
-    if series.iter().any(|(name, v)| v.len() != groups.len() || name.is_empty()) {
+    if series
+        .iter()
+        .any(|(name, v)| v.len() != groups.len() || name.is_empty())
+    {
         bail!("plot_bars: every series needs a name and one value per group");
     }
     let text = fonts_ready();
@@ -793,9 +796,8 @@ pub fn plot_bars(
         let c = colours[k % colours.len()];
         let left = |g: usize| g as f64 - 0.4 + k as f64 * width;
         let bars = values.iter().enumerate().filter_map(|(g, v)| {
-            v.filter(|v| v.is_finite()).map(|v| {
-                Rectangle::new([(left(g), 0.0), (left(g) + width * 0.92, v)], c.filled())
-            })
+            v.filter(|v| v.is_finite())
+                .map(|v| Rectangle::new([(left(g), 0.0), (left(g) + width * 0.92, v)], c.filled()))
         });
         let drawn = chart.draw_series(bars).map_err(|e| anyhow!("{e}"))?;
         if text {

@@ -33,12 +33,14 @@ mod args;
 mod context;
 pub mod convert;
 mod driver;
+pub mod edge;
 mod history;
 mod node;
 pub mod qos;
 pub mod rosout;
 mod runtime;
 mod vehicle;
+pub mod wire;
 
 pub use args::{expand, normalise_namespace, resolve, RosArgs};
 pub use context::{Discovery, Range, MAX_DOMAIN_ID};
