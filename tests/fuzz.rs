@@ -79,9 +79,9 @@ fn every_valid_payload_is_accepted() {
     assert_eq!(back.data, grid.data);
 }
 
-/// The fuzz corpus of each target: the seed (our own valid payload, which must stay what the
-/// publishers send: `HETPATROL_BLESS=1` rewrites it) and every input libFuzzer kept, which
-/// must still pass through the edge without a panic.
+/// Each fuzz target's seed (`fuzz/seeds/<target>/example`: our own valid payload, which must
+/// stay what the publishers send; `HETPATROL_BLESS=1` rewrites it) and its corpus (every input
+/// libFuzzer kept), which must still pass through the edge without a panic.
 #[test]
 fn the_fuzz_corpus_replays() {
     let lake = lake();
@@ -89,20 +89,26 @@ fn the_fuzz_corpus_replays() {
     let bless = std::env::var_os("HETPATROL_BLESS").is_some();
     let mut replayed = 0;
     for kind in Inbound::ALL {
-        let dir = crate::util::root().join("fuzz/corpus").join(kind.name());
-        let seed = dir.join("seed-example");
+        let fuzz = crate::util::root().join("fuzz");
+        let seeds = fuzz.join("seeds").join(kind.name());
+        let seed = seeds.join("example");
         let example = edge.example(kind);
         if bless {
-            std::fs::create_dir_all(&dir).expect("corpus folder");
+            std::fs::create_dir_all(&seeds).expect("seed folder");
             std::fs::write(&seed, &example).expect("seed written");
         }
         let on_disk = std::fs::read(&seed)
             .unwrap_or_else(|e| panic!("{}: {e} (HETPATROL_BLESS=1 writes it)", seed.display()));
         assert_eq!(on_disk, example, "{} is stale", seed.display());
-        for entry in std::fs::read_dir(&dir).expect("corpus folder") {
-            let bytes = std::fs::read(entry.expect("entry").path()).expect("corpus file");
-            let _ = edge.intake(kind, &bytes);
-            replayed += 1;
+        for dir in [seeds, fuzz.join("corpus").join(kind.name())] {
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
+            for entry in entries {
+                let bytes = std::fs::read(entry.expect("entry").path()).expect("corpus file");
+                let _ = edge.intake(kind, &bytes);
+                replayed += 1;
+            }
         }
     }
     assert!(replayed >= Inbound::ALL.len());

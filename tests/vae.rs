@@ -290,6 +290,40 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
         "the hash coreutils computes"
     );
     assert!(protocol["model_files"].get("knn").is_none());
+    // A saved report prints and draws again without re-running the test.
+    let dir = tmp_dir("eval-report");
+    let saved = dir.join("report.json");
+    std::fs::write(&saved, stdout(&r)).expect("report saved");
+    let bars = dir.join("bars.png");
+    let again = hetpatrol(&[
+        "evaluate",
+        "--report",
+        &saved.display().to_string(),
+        "--bars",
+        &bars.display().to_string(),
+    ]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    let table = stdout(&again);
+    assert!(table.contains("Protocol `Thesis`"), "{table}");
+    let nonoise_w = format!(
+        "{:.6}",
+        v["models"]["nonoise"]["w_rmse"].as_f64().expect("number")
+    );
+    assert!(
+        table
+            .lines()
+            .any(|l| l.starts_with("| nonoise |") && l.contains(&nonoise_w)),
+        "{table}"
+    );
+    assert!(bars.exists());
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, "{\"models\": 3}").expect("written");
+    let r = hetpatrol(&["evaluate", "--report", &bad.display().to_string()]);
+    assert!(
+        !r.status.success() && stderr(&r).contains("is not a report"),
+        "{}",
+        stderr(&r)
+    );
     let r = hetpatrol(&[
         "evaluate",
         "--protocol",

@@ -2,6 +2,8 @@
 //! time steps, cut from the input, into one node. Whatever the bytes, the handler never
 //! panics and its miopic map holds only values in [0, 1].
 #![no_main]
+use std::cell::RefCell;
+
 use hetpatrol_estimator::{
     EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorParams, Miopic,
 };
@@ -12,12 +14,12 @@ use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::wire;
 use libfuzzer_sys::fuzz_target;
 
-fuzz_target!(|data: &[u8]| {
+fn node() -> EstimatorNode {
     let lake = hetpatrol_fuzz::lake();
     let obs = EstimatorParams::default()
         .observations(&lake.map)
         .expect("observations");
-    let mut node = EstimatorNode::new(
+    EstimatorNode::new(
         lake.map.clone(),
         Roster::simulated(4, 1),
         NoiseFilter::NoNoise,
@@ -28,7 +30,17 @@ fuzz_target!(|data: &[u8]| {
             period_s: 1.0,
             horizon_s: 600.0,
         },
-    );
+    )
+}
+
+thread_local! {
+    // Built once and reset per input: building the maps costs far more than an input.
+    static NODE: RefCell<EstimatorNode> = RefCell::new(node());
+}
+
+fuzz_target!(|data: &[u8]| NODE.with_borrow_mut(|node| {
+    node.reset();
+    let lake = hetpatrol_fuzz::lake();
     let mut out = Vec::new();
     // Records: a tag byte, a length byte, then that many payload bytes.
     let mut rest = data;
@@ -64,4 +76,4 @@ fuzz_target!(|data: &[u8]| {
         .miopic()
         .iter()
         .all(|v| (0.0..=1.0).contains(v)));
-});
+}));

@@ -29,7 +29,7 @@ use hetpatrol_estimator::{score, select, Estimator, EstimatorChoice, EstimatorPa
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{uint8, GridMap, LoadedMap, NoiseKind};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use tracing::info;
 
 use hetpatrol_fleet::ScenarioArgs;
@@ -38,7 +38,7 @@ use hetpatrol_render::{plot_bars, plot_lines};
 use crate::train::ScoreMean;
 
 /// The four tests of thesis §4.4.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TestKind {
     /// Static truth, 50 episodes × 321 steps.
@@ -61,7 +61,7 @@ impl TestKind {
 }
 
 /// How estimates are made and scored.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ProtocolKind {
     /// The thesis's: the network alone, one pass, uint8-quantised frames and truths.
@@ -84,7 +84,7 @@ impl ProtocolKind {
 }
 
 /// The protocol of a report: enough to reproduce it, and to tell two reports apart.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Protocol {
     /// `thesis`, `deployed` or `params`.
     pub name: ProtocolKind,
@@ -116,7 +116,7 @@ pub struct Protocol {
 }
 
 /// The GP's thinned evaluation.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
 pub struct GpSubset {
     /// Episodes.
     pub episodes: usize,
@@ -125,7 +125,7 @@ pub struct GpSubset {
 }
 
 /// A weights file and its SHA-256, hex.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ModelFile {
     /// Path as given.
     pub file: String,
@@ -195,6 +195,9 @@ pub struct EvaluateArgs {
     /// Draw each model's W_RMSE as bars beside the thesis's to this PNG (static test).
     #[arg(long)]
     pub bars: Option<PathBuf>,
+    /// Instead of running the test, read a report `--json` wrote and print or draw it again.
+    #[arg(long, value_name = "REPORT.json")]
+    pub report: Option<PathBuf>,
     /// Instead of a test, benchmark the VAE: imagine(10) latency and training samples/s.
     #[arg(long)]
     pub bench: bool,
@@ -203,8 +206,30 @@ pub struct EvaluateArgs {
     pub bench_scales: String,
 }
 
+/// A saved `--json` report, read back by `--report`.
+#[derive(Debug, Deserialize)]
+struct Report {
+    protocol: Protocol,
+    models: BTreeMap<String, ModelResult>,
+}
+
+/// JSON has no NaN: the per-step curve writes an unscored step as null.
+fn nan_for_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v: Vec<Option<f64>> = Vec::deserialize(d)?;
+    Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+}
+
+/// Models in the order the thesis tabulates them, then the baselines, then the rest by name.
+fn table_order(name: &str) -> (usize, String) {
+    let known = [
+        "nonoise", "fisheye", "nodrone", "mean", "miopic", "knn", "gp",
+    ];
+    let rank = known.iter().position(|k| *k == name).unwrap_or(known.len());
+    (rank, name.to_owned())
+}
+
 /// One model's results.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ModelResult {
     /// Mean per-frame MSE.
     pub mse: f64,
@@ -215,13 +240,14 @@ pub struct ModelResult {
     /// Mean per-frame R².
     pub r2: f64,
     /// Mean over episodes of W_RMSE per step (null where a step was not evaluated).
+    #[serde(deserialize_with = "nan_for_null")]
     pub w_rmse_by_step: Vec<f64>,
     /// Frames scored.
     pub frames: usize,
     /// Episodes.
     pub episodes: usize,
     /// Seconds of estimation per frame.
-    #[serde(skip)]
+    #[serde(default)]
     pub seconds_per_frame: f64,
 }
 
@@ -482,7 +508,16 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         model_files: BTreeMap::new(),
     };
     let mut results: Vec<(String, ModelResult)> = Vec::new();
-    for name in &names {
+    if let Some(path) = &a.report {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let saved: Report = serde_json::from_str(&text)
+            .with_context(|| format!("{} is not a report of `evaluate --json`", path.display()))?;
+        protocol = saved.protocol;
+        results = saved.models.into_iter().collect();
+        results.sort_by_key(|(n, _)| table_order(n));
+    }
+    for name in names.iter().filter(|_| a.report.is_none()) {
         let params = model_fleet(name, &base, a.fleet.noise);
         let (eps, stride) = if name == "gp" {
             (gp.episodes, gp.stride)
@@ -517,21 +552,19 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             .map(|(_, r)| r.w_rmse);
         writeln!(
             out,
-            "{:?} test on {} ({}×{}, {} water cells), {} episodes × {} steps, seeds {}..",
-            a.test,
-            source,
-            map.rows(),
-            map.cols(),
-            map.water_count(),
-            episodes,
-            steps,
-            a.seed
+            "{:?} test on {} ({} water cells), {} episodes × {} steps, seeds {}..",
+            protocol.test,
+            protocol.map,
+            protocol.water_cells,
+            protocol.episodes,
+            protocol.steps,
+            protocol.first_seed
         )?;
         writeln!(
             out,
             "Protocol `{:?}`: {}",
-            a.protocol,
-            if quantize {
+            protocol.name,
+            if protocol.quantize {
                 "frames and truths cut to uint8 (⌊255·x⌋), as the thesis's datasets held them."
             } else {
                 "full-precision frames and truths."
@@ -540,7 +573,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         writeln!(
             out,
             "{}",
-            if base.estimator.keep_measured {
+            if protocol.keep_measured {
                 "Estimates keep the exact measurements (estimator:keep_measured true; false gives the estimators' own output, the thesis's protocol)."
             } else {
                 "Estimates are the estimators' own output (estimator:keep_measured false, the thesis's protocol)."
@@ -549,7 +582,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         writeln!(
             out,
             "{}",
-            match base.estimator.symmetries {
+            match protocol.symmetries {
                 Symmetries::None => "VAE-UNet estimates are one network pass (estimator:symmetries none, the thesis's protocol).",
                 Symmetries::Flips => "VAE-UNet estimates are the mean of the 4 mirror images of the grid (estimator:symmetries flips; none gives one pass, the thesis's protocol).",
                 Symmetries::Dihedral => "VAE-UNet estimates are the mean of the 8 symmetries of the grid (estimator:symmetries dihedral; none gives one pass, the thesis's protocol).",
@@ -567,7 +600,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             };
             // The thesis tabulates the static test only (SYSTEM.md §9); it shows the other
             // tests as curves, so their rows have nothing to stand beside.
-            let th = match thesis(n).filter(|_| a.test == TestKind::Static) {
+            let th = match thesis(n).filter(|_| protocol.test == TestKind::Static) {
                 Some((_, _, w)) if n != "nodrone" => {
                     format!("{w:.6} ({:+.0}%)", 100.0 * (w / 0.022151 - 1.0))
                 }
@@ -599,10 +632,10 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
     if let Some(path) = &a.bars {
         let groups: Vec<String> = results.iter().map(|(n, _)| n.clone()).collect();
         let mut series = vec![(
-            format!("hetpatrol, {:?} protocol", a.protocol).to_lowercase(),
+            format!("hetpatrol, {:?} protocol", protocol.name).to_lowercase(),
             results.iter().map(|(_, r)| Some(r.w_rmse)).collect(),
         )];
-        if a.test == TestKind::Static {
+        if protocol.test == TestKind::Static {
             series.push((
                 "thesis".to_owned(),
                 results
@@ -613,7 +646,10 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         }
         plot_bars(
             path,
-            &format!("{:?} test on {source}: W_RMSE per model", a.test),
+            &format!(
+                "{:?} test on {}: W_RMSE per model",
+                protocol.test, protocol.map
+            ),
             "W_RMSE",
             &groups,
             &series,
@@ -621,7 +657,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         info!("wrote {}", path.display());
     }
     if let Some(path) = &a.plot {
-        let smooth = steps > 500;
+        let smooth = protocol.steps > 500;
         let series: Vec<(String, Vec<(f64, f64)>)> = results
             .iter()
             .map(|(n, r)| {
@@ -644,7 +680,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             path,
             &format!(
                 "{:?} test: W_RMSE per step{}",
-                a.test,
+                protocol.test,
                 if smooth {
                     " (30-step moving average)"
                 } else {
