@@ -295,24 +295,30 @@ fn make_estimator(
     let mut p = params.estimator.clone();
     p.models_dir.clone_from(&a.models_dir);
     p.prior_samples = a.samples;
-    p.estimator = match name {
-        "nodrone" | "nonoise" | "fisheye" | "mean" => EstimatorChoice::Vae,
-        other => EstimatorChoice::parse(other)?,
+    p.estimator = if SHIPPED.contains(&name) {
+        EstimatorChoice::Vae
+    } else {
+        EstimatorChoice::parse(name)?
     };
     let (est, _) = select::build(&p, params.drones())
         .with_context(|| format!("building model `{name}` (try --models knn as a fallback)"))?;
     Ok(est)
 }
 
+/// Model names that are shipped networks, each loaded for its own fleet's drones and noise.
+const SHIPPED: [&str; 4] = ["nodrone", "nonoise", "fisheye", "mean"];
+
 /// The weights file a model name loads, if it is a network.
 fn model_file(name: &str, a: &EvaluateArgs, params: &FleetParams) -> Option<PathBuf> {
-    match name {
-        "nodrone" | "nonoise" | "fisheye" | "mean" => Some(select::shipped_model_path(
+    if SHIPPED.contains(&name) {
+        Some(select::shipped_model_path(
             Path::new(&a.models_dir),
             params.drones(),
-        )),
-        other if other.ends_with(".safetensors") => Some(PathBuf::from(other)),
-        _ => None,
+        ))
+    } else if name.ends_with(".safetensors") {
+        Some(PathBuf::from(name))
+    } else {
+        None
     }
 }
 
@@ -432,6 +438,11 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
     if a.bench {
         return bench(&a);
     }
+    if let Some(path) = &a.report {
+        let (protocol, results) = read_report(path)?;
+        show(&a, &protocol, &results)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let (def_eps, def_steps) = a.test.defaults();
     let episodes = a.episodes.unwrap_or(def_eps);
     let steps = a.steps.unwrap_or(def_steps);
@@ -508,16 +519,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         model_files: BTreeMap::new(),
     };
     let mut results: Vec<(String, ModelResult)> = Vec::new();
-    if let Some(path) = &a.report {
-        let text =
-            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let saved: Report = serde_json::from_str(&text)
-            .with_context(|| format!("{} is not a report of `evaluate --json`", path.display()))?;
-        protocol = saved.protocol;
-        results = saved.models.into_iter().collect();
-        results.sort_by_key(|(n, _)| table_order(n));
-    }
-    for name in names.iter().filter(|_| a.report.is_none()) {
+    for name in &names {
         let params = model_fleet(name, &base, a.fleet.noise);
         let (eps, stride) = if name == "gp" {
             (gp.episodes, gp.stride)
@@ -537,6 +539,23 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         }
         results.push((name.clone(), r));
     }
+    show(&a, &protocol, &results)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A report `--json` wrote, its models in table order.
+fn read_report(path: &Path) -> Result<(Protocol, Vec<(String, ModelResult)>)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let saved: Report = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a report of `evaluate --json`", path.display()))?;
+    let mut results: Vec<_> = saved.models.into_iter().collect();
+    results.sort_by_key(|(n, _)| table_order(n));
+    Ok((saved.protocol, results))
+}
+
+/// Prints the results (JSON or tables) and draws the bars and curves asked for.
+fn show(a: &EvaluateArgs, protocol: &Protocol, results: &[(String, ModelResult)]) -> Result<()> {
     let mut out = std::io::stdout().lock();
     if a.json {
         let models: serde_json::Map<String, serde_json::Value> = results
@@ -593,7 +612,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
             "| model | MSE | RMSE | W_RMSE | R² | W_RMSE vs NoDrone | thesis W_RMSE (vs NoDrone) | frames | ms/estimate |"
         )?;
         writeln!(out, "|---|---|---|---|---|---|---|---|---|")?;
-        for (n, r) in &results {
+        for (n, r) in results {
             let vs = match nodrone {
                 Some(b) if n != "nodrone" => format!("{:+.0}%", 100.0 * (r.w_rmse / b - 1.0)),
                 _ => "—".into(),
@@ -694,7 +713,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         )?;
         info!("wrote {}", path.display());
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {

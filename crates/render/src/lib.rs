@@ -627,6 +627,18 @@ fn tick_label(v: f64) -> String {
     }
 }
 
+/// Colours of the series of a plot, in order (Tab10).
+const SERIES_COLOURS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
 /// Draws line series `(name, points)` to a PNG; `log_y` for a log axis.
 pub fn plot_lines(
     path: &Path,
@@ -662,16 +674,6 @@ pub fn plot_lines(
     }
     let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let colours = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-    ];
     let mut b = ChartBuilder::on(&root);
     b.margin(12);
     if text {
@@ -693,7 +695,7 @@ pub fn plot_lines(
                     .map_err(|e| anyhow::anyhow!("{e}"))?;
             }
             for (k, (name, s)) in series.iter().enumerate() {
-                let c = colours[k % colours.len()];
+                let c = SERIES_COLOURS[k % SERIES_COLOURS.len()];
                 let data: Vec<(f64, f64)> = s
                     .iter()
                     .copied()
@@ -752,13 +754,6 @@ pub fn plot_bars(
         .filter(|v| v.is_finite())
         .fold(0.0f64, f64::max);
     let top = if top > 0.0 { top * 1.12 } else { 1.0 };
-    let colours = [
-        RGBColor(31, 119, 180),
-        RGBColor(255, 127, 14),
-        RGBColor(44, 160, 44),
-        RGBColor(214, 39, 40),
-        RGBColor(148, 103, 189),
-    ];
     let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
     let mut b = ChartBuilder::on(&root);
@@ -793,7 +788,7 @@ pub fn plot_bars(
     // Bars fill 80% of each group's slot.
     let width = 0.8 / series.len().max(1) as f64;
     for (k, (name, values)) in series.iter().enumerate() {
-        let c = colours[k % colours.len()];
+        let c = SERIES_COLOURS[k % SERIES_COLOURS.len()];
         let left = |g: usize| g as f64 - 0.4 + k as f64 * width;
         let bars = values.iter().enumerate().filter_map(|(g, v)| {
             v.filter(|v| v.is_finite())
