@@ -46,6 +46,11 @@ pub enum Command {
     /// Run the whole fleet as ROS 2 nodes over DDS (loopback-only unless
     /// ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET), then write a PNG and a metrics CSV.
     Launch(crate::launch::LaunchArgs),
+    /// Record every topic of a fleet running elsewhere to an MCAP file, until Ctrl-C.
+    Record(crate::record::RecordArgs),
+    /// Play a recorded mission (MCAP) to a fresh estimator and coordinator over DDS, then
+    /// write a PNG and a metrics CSV (and an MCAP of the replay with --out).
+    Replay(crate::replay::ReplayArgs),
     /// Train a VAE-UNet estimator (feature `vae`).
     #[cfg(feature = "vae")]
     Train(hetpatrol_learn::train::TrainArgs),
@@ -157,6 +162,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             crate::bench::run(a.map.as_deref(), a.episodes, a.dataset_episodes, a.json)
         }
         Command::Launch(a) => crate::launch::run(a),
+        Command::Record(a) => crate::record::run(a),
+        Command::Replay(a) => crate::replay::run(a),
         Command::Patrol(a) => crate::patrol::run(a).map(|()| ExitCode::SUCCESS),
         #[cfg(feature = "vae")]
         Command::Train(a) => hetpatrol_learn::train::run(a).map(|()| ExitCode::SUCCESS),

@@ -109,6 +109,10 @@ pub struct LaunchArgs {
     /// No progress lines.
     #[arg(long)]
     pub quiet: bool,
+    /// Also record every topic to this MCAP file (CDR with ros2msg schemas, as
+    /// `ros2 bag record -s mcap`).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
     /// Run only this node (what `--processes` starts): world_sim, asv, drone_camera,
     /// estimator or coordinator.
     #[arg(long, hide = true)]
@@ -471,15 +475,36 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
             format!(" at rtf {}", a.rtf)
         }
     );
+    let recorder = a
+        .record
+        .as_deref()
+        .map(|p| crate::record::Recorder::start(&plan.file, disco, p))
+        .transpose()?;
     let t0 = Instant::now();
-    let (exact, seen) = if a.processes {
-        (None, run_processes(&a, &plan, disco, &shutdown)?)
+    let fleet = if a.processes {
+        run_processes(&a, &plan, disco, &shutdown).map(|seen| (None, seen))
     } else {
-        let live = run_in_process(&plan, disco, &shutdown, a.quiet)?;
-        (Some((live.world, live.estimator)), live.monitor)
+        run_in_process(&plan, disco, &shutdown, a.quiet)
+            .map(|live| (Some((live.world, live.estimator)), live.monitor))
     };
     let wall = t0.elapsed().as_secs_f64();
-    write_outputs(&a, &plan, exact.as_ref(), &seen, wall)?;
+    // The recording is written whatever became of the fleet: it is what shows why.
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
+    let (exact, seen): (Option<(WorldNode, EstimatorNode)>, MonitorNode) = fleet?;
+    write_outputs(
+        &plan,
+        (
+            &format!("live (DDS) · seed {}", plan.params.world.seed),
+            &a.png,
+            &a.csv,
+        ),
+        exact.as_ref().map(|(_, e)| e),
+        exact.as_ref().map(|(w, _)| w),
+        &seen,
+        wall,
+    )?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -638,10 +663,18 @@ fn run_processes(
     Ok(seen)
 }
 
-fn write_outputs(
-    a: &LaunchArgs,
+/// Writes the end-of-run PNG and the metrics CSV of a live run (or a replay), titled by the
+/// label: the truth from
+/// the world when it ran here, else the monitor's; the estimator's own observations when it
+/// ran here, else the cells under the monitor's trails.
+///
+/// # Errors
+/// Files that cannot be written.
+pub fn write_outputs(
     plan: &LaunchPlan,
-    exact: Option<&(WorldNode, EstimatorNode)>,
+    (label, png, csv): (&str, &Path, &Path),
+    estimator: Option<&EstimatorNode>,
+    world: Option<&WorldNode>,
     seen: &MonitorNode,
     wall: f64,
 ) -> Result<()> {
@@ -653,14 +686,14 @@ fn write_outputs(
         .iter()
         .map(|&w| f32::from(u8::from(w)))
         .collect();
-    std::fs::write(&a.csv, hetpatrol_monitor::csv(&seen.metrics))
-        .with_context(|| format!("writing {}", a.csv.display()))?;
+    std::fs::write(csv, hetpatrol_monitor::csv(&seen.metrics))
+        .with_context(|| format!("writing {}", csv.display()))?;
     let asv_trails = seen.trails.of_kind(AgentKind::Asv);
     let drone_trails = seen.trails.of_kind(AgentKind::Drone);
     // In one process the estimator's own inputs are at hand; across processes the monitor
     // only has the trails, which give the cells the vehicles stood on.
     let mut visited = hetpatrol_grid::VisitedMask::new(map, None);
-    if exact.is_none() {
+    if estimator.is_none() {
         for t in &asv_trails {
             for &c in t.iter().skip(1) {
                 visited.mark_sample(map, c);
@@ -672,17 +705,16 @@ fn write_outputs(
             }
         }
     }
-    let (truth, miopic, visited) = match exact {
-        Some((w, e)) => (
-            w.truth(),
+    let truth = match world {
+        Some(w) => w.truth(),
+        None => seen.truth.as_deref().unwrap_or(&zeros),
+    };
+    let (miopic, visited) = match estimator {
+        Some(e) => (
             Some(e.observations().miopic()),
             e.observations().visited().as_slice(),
         ),
-        None => (
-            seen.truth.as_deref().unwrap_or(&zeros),
-            None,
-            visited.as_slice(),
-        ),
+        None => (None, visited.as_slice()),
     };
     let last = seen.last();
     let events = last.map_or(0, |m| m.event_index);
@@ -690,8 +722,7 @@ fn write_outputs(
     let scene = Scene {
         map,
         title: format!(
-            "live (DDS) · seed {} · {events} events · t = {sim_time:.0} s · {} · coverage {:.1}% · estimate RMSE {:.4}",
-            plan.params.world.seed,
+            "{label} · {events} events · t = {sim_time:.0} s · {} · coverage {:.1}% · estimate RMSE {:.4}",
             plan.params.model_name(),
             100.0 * last.map_or(0.0, |m| m.coverage),
             last.map_or(f64::NAN, |m| m.estimate_rmse),
@@ -706,12 +737,12 @@ fn write_outputs(
         camera_side: plan.params.world.influence_side,
         estimate: seen.estimate.as_deref(),
     };
-    render_png(&scene, &a.png)?;
+    render_png(&scene, png)?;
     println!(
         "{events} events, sim time {sim_time:.1} s in {wall:.1} s wall ({:.0} events/s); wrote {} and {}",
         events as f64 / wall.max(1e-9),
-        a.png.display(),
-        a.csv.display()
+        png.display(),
+        csv.display()
     );
     Ok(())
 }

@@ -21,3 +21,5 @@ pub mod bench;
 pub mod cli;
 pub mod launch;
 pub mod patrol;
+pub mod record;
+pub mod replay;

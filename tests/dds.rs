@@ -999,3 +999,55 @@ fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
     );
     assert!(after.iter().all(|r| r.asvs_online == 4), "{after:?}");
 }
+
+/// `hetpatrol replay`: a deterministic run recorded to MCAP and played to a fresh estimator and
+/// coordinator over DDS gives what the live nodes ended with: the same estimate, the same
+/// idleness maps and metrics, value for value.
+#[test]
+fn a_replayed_recording_ends_as_the_live_run() {
+    let p = plan(&[], 10_003, 25);
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("run.mcap");
+    let d = domain();
+    let recorder = hetpatrol::record::Recorder::start(&p.file, d, &bag).unwrap();
+    let (live, stalled) = with_watchdog(Duration::from_secs(120), |sd| {
+        run_in_process(&p, d, sd, true)
+    });
+    let counts = recorder.finish().unwrap();
+    assert!(!stalled, "the live run stalled");
+    let live = live.unwrap();
+    assert_eq!(
+        counts["/lockstep/tick"], 26,
+        "a tick per state, the first included"
+    );
+    let messages = hetpatrol::replay::read(&bag).unwrap();
+    let (replayed, stalled) = with_watchdog(Duration::from_secs(120), |_| {
+        hetpatrol::replay::replay(&p, &messages, domain(), 1.0, None)
+    });
+    assert!(!stalled, "the replay stalled");
+    let r = replayed.unwrap();
+    assert!(
+        r.played > 0 && r.skipped > 0,
+        "{} played, {} skipped",
+        r.played,
+        r.skipped
+    );
+    assert_eq!(
+        r.estimator.estimate().mean,
+        live.estimator.estimate().mean,
+        "the replay's estimate"
+    );
+    assert_eq!(
+        r.coordinator.metrics(),
+        live.coordinator.metrics(),
+        "the replay's metrics"
+    );
+    assert_eq!(
+        r.coordinator.idleness().asv(),
+        live.coordinator.idleness().asv()
+    );
+    assert_eq!(
+        r.coordinator.idleness().total(),
+        live.coordinator.idleness().total()
+    );
+}

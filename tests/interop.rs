@@ -135,6 +135,161 @@ fn rclpy_reads_the_estimate_and_its_georeferenced_grid() {
     );
 }
 
+/// What `ros2 node list`, `ros2 topic list -t`, `ros2 param` and rqt's monitors see of the
+/// default fleet: every node in the graph, the estimate's and the diagnostics' topics with
+/// their types, the estimator's parameters (a live one set and read back, read-only and
+/// undeclared ones refused with a reason), a refused sample counted on `/diagnostics`, and the
+/// refusal of a set on `/rosout`.
+#[test]
+fn rclpy_sees_the_graph_parameters_and_diagnostics() {
+    let Some(py) = ros_python() else { return };
+    let d = domain();
+    let (plan, sd, fleet) = default_fleet(d, 50);
+    let roster = plan.params.world.roster().unwrap();
+    let mut nodes: Vec<String> = ["/world_sim", "/estimator", "/coordinator"]
+        .map(str::to_owned)
+        .to_vec();
+    nodes.extend((0..roster.asvs).map(|k| format!("/asv_{k}/asv")));
+    nodes.extend((0..roster.drones).map(|k| format!("/drone_{k}/drone_camera")));
+    let mut args = vec!["60".to_owned()];
+    args.extend(nodes);
+    let out = rclpy(&py, d, "introspect.py", &args);
+    sd.request();
+    let _ = fleet.join();
+    assert!(out.status.success(), "rclpy introspection: {}", text(&out));
+    eprintln!("rclpy introspection: {}", text(&out));
+}
+
+/// `hetpatrol launch --record`: a deterministic run recorded by the recorder node reads back
+/// in mcap-ros2-support (the decoder of Foxglove's MCAP tools) from the schemas in the file
+/// alone: every message of every topic decodes, and the last `/importance_estimate` recorded
+/// is the live estimator's final estimate, value for value.
+#[test]
+fn a_recorded_run_decodes_in_mcap_ros2_with_the_final_estimate() {
+    let Some(py) = ros_python() else { return };
+    let d = domain();
+    let plan = LaunchPlan::load(
+        None,
+        &[
+            "world_sim:seed:=10000".to_owned(),
+            "world_sim:max_events:=30".to_owned(),
+            "world_sim:real_time_factor:=0".to_owned(),
+            "estimator:estimator:=miopic".to_owned(),
+        ],
+    )
+    .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("run.mcap");
+    let recorder = hetpatrol::record::Recorder::start(&plan.file, d, &bag).unwrap();
+    let live = run_in_process(&plan, d, &Shutdown::new(), true).unwrap();
+    let counts = recorder.finish().unwrap();
+    let out = rclpy(&py, d, "read_bag.py", &[bag.display().to_string()]);
+    assert!(out.status.success(), "read_bag: {}", text(&out));
+    let read: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(read["profile"], "ros2");
+    let topics = read["topics"].as_object().unwrap();
+    // Every message recorded decodes, topic by topic.
+    assert_eq!(topics.len(), counts.len(), "{topics:?} vs {counts:?}");
+    for (topic, n) in &counts {
+        assert_eq!(topics[topic]["decoded"], *n, "{topic}");
+    }
+    let mut want = vec![
+        "/clock",
+        "/map",
+        "/map/datum",
+        "/world/ground_truth",
+        "/lockstep/tick",
+        "/tf",
+        "/importance_estimate",
+        "/importance_estimate/grid",
+        "/importance_estimate/image",
+        "/idleness/asv",
+        "/idleness/total",
+        "/idleness/asv/grid",
+        "/idleness/total/image",
+        "/fleet/metrics",
+        "/fleet/claims",
+        "/diagnostics",
+        "/asv_0/pose",
+        "/asv_0/fix",
+        "/asv_0/water_sample",
+        "/asv_0/goal",
+        "/asv_0/goal/fix",
+        "/drone_0/capture",
+        "/drone_0/snapshot",
+    ];
+    want.retain(|t| !topics.contains_key(*t));
+    assert!(want.is_empty(), "not recorded: {want:?}");
+    assert_eq!(topics["/tf"]["type"], "tf2_msgs/msg/TFMessage");
+    let expected =
+        hetpatrol_shell::convert::grid_array(&plan.loaded.map, &live.estimator.estimate().mean);
+    let last = &read["last_estimate"];
+    let data: Vec<f32> = last["data"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap() as f32)
+        .collect();
+    assert_eq!(
+        data, expected.data,
+        "the last recorded estimate is the final one"
+    );
+    assert_eq!(last["dims"][0][0], "rows");
+}
+
+/// `package.xml` is valid for catkin_pkg (what colcon and rosdep parse), and the layout
+/// `scripts/install-ros` writes is what `ros2 run hetpatrol NODE` reads: the package in the
+/// ament index of the prefix (ament_index_python), each node at `lib/hetpatrol/NODE`. The
+/// executables here are stand-ins (scripts that run the `hetpatrol` binary), since
+/// building the node binaries is the release build's work; the layout is what is tested.
+#[test]
+fn ros2_run_finds_the_installed_package() {
+    let Some(py) = ros_python() else { return };
+    let nodes = [
+        "world_sim",
+        "asv",
+        "drone_camera",
+        "estimator",
+        "coordinator",
+        "fleet_monitor",
+        "fleet_recorder",
+    ];
+    let bins = tempfile::tempdir().unwrap();
+    for n in nodes {
+        let exe = bins.path().join(n);
+        let body = format!(
+            "#!/bin/sh\nexec {} \"$@\"\n",
+            env!("CARGO_BIN_EXE_hetpatrol")
+        );
+        std::fs::write(&exe, body).unwrap();
+        use std::os::unix::fs::PermissionsExt as _;
+        std::fs::set_permissions(&exe, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let prefix = tempfile::tempdir().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let install = Command::new(root.join("scripts/install-ros"))
+        .arg(prefix.path())
+        .arg("--from")
+        .arg(bins.path())
+        .output()
+        .unwrap();
+    assert!(install.status.success(), "install-ros: {}", text(&install));
+    let setup = std::fs::read_to_string(prefix.path().join("local_setup.sh")).unwrap();
+    assert!(setup.contains("AMENT_PREFIX_PATH"), "{setup}");
+    let out = Command::new(&py)
+        .arg(script("find_package.py"))
+        .args(nodes)
+        .env("AMENT_PREFIX_PATH", prefix.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "find_package: {}", text(&out));
+    let found: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(found["executables"].as_object().unwrap().len(), nodes.len());
+    assert_eq!(found["version"], env!("CARGO_PKG_VERSION"));
+    let depends = found["exec_depends"].as_array().unwrap();
+    assert!(depends.iter().any(|d| d == "hetpatrol_msgs"), "{depends:?}");
+}
+
 /// `/rosout` carries the nodes' log: an rclpy node sends the estimator a NaN sample and reads
 /// the estimator's refusal back as an `rcl_interfaces/Log` at WARN.
 #[test]

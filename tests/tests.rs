@@ -25,6 +25,9 @@ mod dds;
 // the estimate and plays a real ASV.
 mod interop;
 
+// The shipped rviz2 config against the topic table.
+mod rviz;
+
 // The VAE-UNet (feature `vae`, libtorch from scripts/setup-libtorch): shipped models, train, evaluate.
 #[cfg(feature = "vae")]
 mod vae;

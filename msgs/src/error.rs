@@ -9,6 +9,9 @@ wrong with a message it dropped.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum MsgError {
+    /// A message type with no `.msg` definition in [`crate::definitions`].
+    #[error("no definition of message type {0}")]
+    UnknownType(String),
     /// A time or duration in seconds was NaN or infinite.
     #[error("time in seconds is not finite: {0}")]
     NonFiniteTime(f64),

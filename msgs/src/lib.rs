@@ -15,8 +15,10 @@
 //! | [`builtin_interfaces`] | [`Time`](builtin_interfaces::Time), [`Duration`](builtin_interfaces::Duration) |
 //! | [`std_msgs`] | [`Header`](std_msgs::Header), [`Float32MultiArray`](std_msgs::Float32MultiArray) and its layout |
 //! | [`geometry_msgs`] | [`Point`](geometry_msgs::Point), [`Quaternion`](geometry_msgs::Quaternion), [`Pose`](geometry_msgs::Pose), [`PoseStamped`](geometry_msgs::PoseStamped), [`Vector3`](geometry_msgs::Vector3), [`Transform`](geometry_msgs::Transform), [`TransformStamped`](geometry_msgs::TransformStamped) |
-//! | [`nav_msgs`] | [`MapMetaData`](nav_msgs::MapMetaData), [`OccupancyGrid`](nav_msgs::OccupancyGrid) |
-//! | [`sensor_msgs`] | [`NavSatStatus`](sensor_msgs::NavSatStatus), [`NavSatFix`](sensor_msgs::NavSatFix), [`Image`](sensor_msgs::Image) |
+//! | [`nav_msgs`] | [`MapMetaData`](nav_msgs::MapMetaData), [`OccupancyGrid`](nav_msgs::OccupancyGrid), [`Path`](nav_msgs::Path) |
+//! | [`sensor_msgs`] | [`NavSatStatus`](sensor_msgs::NavSatStatus), [`NavSatFix`](sensor_msgs::NavSatFix), [`Image`](sensor_msgs::Image), [`CompressedImage`](sensor_msgs::CompressedImage) |
+//! | [`diagnostic_msgs`] | [`DiagnosticArray`](diagnostic_msgs::DiagnosticArray), [`DiagnosticStatus`](diagnostic_msgs::DiagnosticStatus), [`KeyValue`](diagnostic_msgs::KeyValue) |
+//! | [`visualization_msgs`] | [`Marker`](visualization_msgs::Marker), [`MarkerArray`](visualization_msgs::MarkerArray) and their parts |
 //! | [`rosgraph_msgs`] | [`Clock`](rosgraph_msgs::Clock) |
 //! | [`tf2_msgs`] | [`TFMessage`](tf2_msgs::TFMessage) |
 //! | [`mavros_msgs`] | [`GlobalPositionTarget`](mavros_msgs::GlobalPositionTarget) (the MAVROS bridge's setpoint) |
@@ -57,6 +59,8 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 pub mod builtin_interfaces;
+pub mod definitions;
+pub mod diagnostic_msgs;
 mod error;
 pub mod geometry_msgs;
 pub mod hetpatrol_msgs;
@@ -68,6 +72,7 @@ pub mod sensor_msgs;
 pub mod std_msgs;
 pub mod tf2_msgs;
 pub mod topics;
+pub mod visualization_msgs;
 
 #[cfg(test)]
 mod cdr_golden;

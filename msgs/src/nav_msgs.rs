@@ -55,7 +55,18 @@ pub struct OccupancyGrid {
     pub data: Vec<i8>,
 }
 
-ros_type!("nav_msgs": MapMetaData, OccupancyGrid);
+/// A vehicle's track (or plan) as poses in one frame.
+///
+/// Mirrors `nav_msgs/msg/Path.msg`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Default)]
+pub struct Path {
+    /// Frame of the poses; stamp of the newest.
+    pub header: Header,
+    /// The poses, oldest first.
+    pub poses: Vec<crate::geometry_msgs::PoseStamped>,
+}
+
+ros_type!("nav_msgs": MapMetaData, OccupancyGrid, Path);
 
 impl OccupancyGrid {
     /// `(height, width)` after checking that `data` has one value per cell and that the

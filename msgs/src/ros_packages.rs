@@ -6,11 +6,11 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
+use crate::definitions::{GLOBAL_POSITION_TARGET, TF_MESSAGE};
 use crate::geometry_msgs::TransformStamped;
 use crate::mavros_msgs::GlobalPositionTarget;
 use crate::schema::{assert_matches_msg, MsgDef};
 use crate::tf2_msgs::TFMessage;
-use crate::wire_tests::{GLOBAL_POSITION_TARGET, TF_MESSAGE};
 
 /// One interface package of `msgs/ros/`.
 pub(crate) struct RosPackage {

@@ -300,11 +300,7 @@ impl ser::SerializeStruct for Fields {
     }
 }
 
-/// The ROS 2 primitive type names.
-pub(crate) const PRIMITIVES: &[&str] = &[
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-    "uint32", "int64", "uint64", "string", "wstring",
-];
+use crate::definitions::PRIMITIVES;
 
 /// A field line of a `.msg` file.
 #[derive(Debug, Clone, PartialEq)]
@@ -468,6 +464,7 @@ impl MsgDef {
 /// The ROS package of a message struct, looked up by its serde (= Rust = ROS) name.
 pub(crate) fn package_of(name: &str) -> String {
     use crate::builtin_interfaces::{Duration, Time};
+    use crate::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
     use crate::geometry_msgs::{
         Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3,
     };
@@ -475,11 +472,15 @@ pub(crate) fn package_of(name: &str) -> String {
         AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick, MapDatum, WaterSample,
     };
     use crate::mavros_msgs::GlobalPositionTarget;
+    use crate::nav_msgs::Path;
     use crate::nav_msgs::{MapMetaData, OccupancyGrid};
     use crate::rosgraph_msgs::Clock;
+    use crate::sensor_msgs::CompressedImage;
     use crate::sensor_msgs::{Image, NavSatFix, NavSatStatus};
+    use crate::std_msgs::ColorRGBA;
     use crate::std_msgs::{Float32MultiArray, Header, MultiArrayDimension, MultiArrayLayout};
     use crate::tf2_msgs::TFMessage;
+    use crate::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
     use crate::RosType;
 
     macro_rules! lookup {
@@ -520,6 +521,16 @@ pub(crate) fn package_of(name: &str) -> String {
         GoalClaim,
         LockstepTick,
         MapDatum,
+        KeyValue,
+        DiagnosticStatus,
+        DiagnosticArray,
+        ColorRGBA,
+        Path,
+        CompressedImage,
+        UVCoordinate,
+        MeshFile,
+        Marker,
+        MarkerArray,
     );
     format!("<no package for {name}>")
 }

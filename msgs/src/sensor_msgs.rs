@@ -125,7 +125,21 @@ impl Image {
     pub const ENCODING_MONO8: &'static str = "mono8";
 }
 
-ros_type!("sensor_msgs": NavSatStatus, NavSatFix, Image);
+/// A compressed image (a marker's texture here, always empty).
+///
+/// Mirrors `sensor_msgs/msg/CompressedImage.msg`.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq, Eq, Default)]
+pub struct CompressedImage {
+    /// Acquisition time and optical frame.
+    pub header: Header,
+    /// `jpeg`, `png`, …
+    pub format: String,
+    /// The compressed bytes.
+    #[serde(with = "crate::octets")]
+    pub data: Vec<u8>,
+}
+
+ros_type!("sensor_msgs": NavSatStatus, NavSatFix, Image, CompressedImage);
 
 #[cfg(test)]
 mod tests {

@@ -93,7 +93,22 @@ pub struct Float32MultiArray {
     pub data: Vec<f32>,
 }
 
-ros_type!("std_msgs": Header, MultiArrayDimension, MultiArrayLayout, Float32MultiArray);
+/// A colour, each channel in `[0, 1]`.
+///
+/// Mirrors `std_msgs/msg/ColorRGBA.msg`.
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Default)]
+pub struct ColorRGBA {
+    /// Red.
+    pub r: f32,
+    /// Green.
+    pub g: f32,
+    /// Blue.
+    pub b: f32,
+    /// Opacity.
+    pub a: f32,
+}
+
+ros_type!("std_msgs": Header, MultiArrayDimension, MultiArrayLayout, Float32MultiArray, ColorRGBA);
 
 impl Float32MultiArray {
     /// A row-major `rows`×`cols` grid with the labelled layout every hetpatrol grid uses.

@@ -23,12 +23,15 @@ per-vehicle names. This module is the one owner of topic names: nodes name a top
 | `/idleness/total/grid` | `nav_msgs/OccupancyGrid` | coordinator | map |
 | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | coordinator | map |
 | `/fleet/claims` | `hetpatrol_msgs/GoalClaim` | every planner (goal, promised reward; 1 s heartbeat) | command |
+| `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | every node, once a second | event |
+| `/fleet/markers` | `visualization_msgs/MarkerArray` | monitor: vehicles, labels, trails, camera squares, goals | map |
 | `<vehicle>/pose` | `geometry_msgs/PoseStamped` | vehicle | sensor |
 | `<vehicle>/fix` | `sensor_msgs/NavSatFix` | vehicle | sensor |
 | `asv_k/water_sample` | `hetpatrol_msgs/WaterSample` | ASV | sensor |
 | `drone_k/capture` | `hetpatrol_msgs/DroneSnapshot` | world (sim): the raw capture | sensor |
 | `drone_k/snapshot` | `hetpatrol_msgs/DroneSnapshot` | drone: the filtered capture | sensor |
 | `<vehicle>/goal` | `geometry_msgs/PoseStamped` | planner: its goal in `map` | command |
+| `<vehicle>/path` | `nav_msgs/Path` | monitor: the vehicle's track | map |
 | `<vehicle>/goal/fix` | `sensor_msgs/NavSatFix` | planner: the same goal in WGS-84, for autopilots that take lat/lon | command |
 | `<vehicle>/reward` | `hetpatrol_msgs/AgentReward` | coordinator | event |
 | `<vehicle>/mavros/global_position/global` | `sensor_msgs/NavSatFix` | MAVROS (bridge input) | sensor best effort |
@@ -44,7 +47,7 @@ The QoS classes ([`QosClass`]):
 | sensor | reliable | transient local | keep last 1000 | vehicle data; the publisher's QoS, which best-effort subscribers also match; a node that starts late or restarts recovers the history |
 | sensor best effort | best effort | volatile | keep last 64 | subscriptions that must match best-effort publishers, such as MAVROS |
 | command | reliable | transient local | keep last 1 (readers 256) | goals and claims: only each sender's newest matters, and a late joiner must still get it |
-| event | reliable | volatile | keep last 16 | per-event notices: rewards |
+| event | reliable | volatile | keep last 16 | per-event notices: rewards, diagnostics |
 
 A subscriber stricter than its publisher never matches (REP-2003): map, tf and command
 subscribers ask for transient local to get the last message on joining; sensor subscribers may
@@ -58,16 +61,18 @@ vehicle publishing under its own namespace then needs no remapping.
 use std::fmt;
 use std::marker::PhantomData;
 
+use crate::diagnostic_msgs::DiagnosticArray;
 use crate::geometry_msgs::PoseStamped;
 use crate::hetpatrol_msgs::{
     AgentReward, DroneSnapshot, FleetMetrics, GoalClaim, LockstepTick, MapDatum, WaterSample,
 };
 use crate::mavros_msgs::GlobalPositionTarget;
-use crate::nav_msgs::OccupancyGrid;
+use crate::nav_msgs::{OccupancyGrid, Path};
 use crate::rosgraph_msgs::Clock;
 use crate::sensor_msgs::{Image, NavSatFix};
 use crate::std_msgs::Float32MultiArray;
 use crate::tf2_msgs::TFMessage;
+use crate::visualization_msgs::MarkerArray;
 use crate::{MsgError, RosType};
 
 /// Namespace prefix of the ASVs: `asv_0`, `asv_1`, …
@@ -433,6 +438,14 @@ pub const FLEET_METRICS: Topic<FleetMetrics> = Topic::global("/fleet/metrics", Q
 /// heartbeat.
 pub const FLEET_CLAIMS: Topic<GoalClaim> = Topic::global("/fleet/claims", QosClass::Command);
 
+/// The fleet for rviz2: every vehicle's shape, label, trail, camera square and goal
+/// (`hetpatrol_monitor::markers`), from the monitor about once a second.
+pub const MARKERS: Topic<MarkerArray> = Topic::global("/fleet/markers", QosClass::Map);
+
+/// Every node's health once a second: refused messages per topic and reason, message rates,
+/// the mode (`hetpatrol_shell::diagnostics`). Volatile, as `diagnostic_updater` publishes it.
+pub const DIAGNOSTICS: Topic<DiagnosticArray> = Topic::global("/diagnostics", QosClass::Event);
+
 // ---- Per-vehicle topics (relative to the vehicle namespace) -------------------------------
 
 /// The vehicle's pose in `map` (`/asv_0/pose`), on every move; the world publishes it for
@@ -455,6 +468,9 @@ pub const SNAPSHOT: Topic<DroneSnapshot> = Topic::new("snapshot", Scope::Drone, 
 
 /// The planner's goal for its vehicle, in `map` (`/asv_0/goal`).
 pub const GOAL: Topic<PoseStamped> = vehicle("goal", QosClass::Command);
+
+/// A vehicle's track as the monitor saw it (`/asv_0/path`): cell centres in `map`.
+pub const PATH: Topic<Path> = vehicle("path", QosClass::Map);
 
 /// The same goal in WGS-84 (`/asv_0/goal/fix`), for autopilots that take latitude/longitude.
 pub const GOAL_FIX: Topic<NavSatFix> = vehicle("goal/fix", QosClass::Command);
@@ -492,12 +508,15 @@ pub const ALL: &[TopicSpec] = &[
     TOTAL_IDLENESS_GRID.spec(),
     FLEET_METRICS.spec(),
     FLEET_CLAIMS.spec(),
+    DIAGNOSTICS.spec(),
+    MARKERS.spec(),
     POSE.spec(),
     FIX.spec(),
     WATER_SAMPLE.spec(),
     CAPTURE.spec(),
     SNAPSHOT.spec(),
     GOAL.spec(),
+    PATH.spec(),
     GOAL_FIX.spec(),
     REWARD.spec(),
     MAVROS_GLOBAL_POSITION.spec(),
@@ -667,6 +686,19 @@ mod tests {
                 S::Global,
                 Q::Command,
             ),
+            (
+                "/diagnostics",
+                "diagnostic_msgs/msg/DiagnosticArray",
+                S::Global,
+                Q::Event,
+            ),
+            (
+                "/fleet/markers",
+                "visualization_msgs/msg/MarkerArray",
+                S::Global,
+                Q::Map,
+            ),
+            ("path", "nav_msgs/msg/Path", S::Vehicle, Q::Map),
             (
                 "pose",
                 "geometry_msgs/msg/PoseStamped",

@@ -4,6 +4,8 @@
 //! `mavros_msgs`; most comments dropped, fields, defaults and constants kept.
 
 use crate::builtin_interfaces::{Duration, Time};
+use crate::definitions::*;
+use crate::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 use crate::geometry_msgs::{
     Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3,
 };
@@ -14,86 +16,6 @@ use crate::schema::{assert_matches_msg, MsgDef};
 use crate::sensor_msgs::{Image, NavSatFix, NavSatStatus};
 use crate::std_msgs::{Float32MultiArray, Header, MultiArrayDimension};
 use crate::tf2_msgs::TFMessage;
-
-const TIME: &str = "int32 sec\nuint32 nanosec\n";
-const HEADER: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
-const DIMENSION: &str = "string label\nuint32 size\nuint32 stride\n";
-const LAYOUT: &str = "MultiArrayDimension[] dim\nuint32 data_offset\n";
-const FLOAT32_MULTI_ARRAY: &str = "MultiArrayLayout layout\nfloat32[] data\n";
-const POINT: &str = "float64 x\nfloat64 y\nfloat64 z\n";
-const QUATERNION: &str = "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
-const POSE: &str = "Point position\nQuaternion orientation\n";
-const POSE_STAMPED: &str = "std_msgs/Header header\nPose pose\n";
-const MAP_META_DATA: &str = "builtin_interfaces/Time map_load_time\nfloat32 resolution\n\
-    uint32 width\nuint32 height\ngeometry_msgs/Pose origin\n";
-const OCCUPANCY_GRID: &str = "std_msgs/Header header\nMapMetaData info\nint8[] data\n";
-const NAV_SAT_STATUS: &str = "\
-int8 STATUS_UNKNOWN = -2        # status is not yet set
-int8 STATUS_NO_FIX =  -1        # unable to fix position
-int8 STATUS_FIX =      0        # unaugmented fix
-int8 STATUS_SBAS_FIX = 1        # with satellite-based augmentation
-int8 STATUS_GBAS_FIX = 2        # with ground-based augmentation
-int8 status -2 # STATUS_UNKNOWN
-uint16 SERVICE_UNKNOWN = 0
-uint16 SERVICE_GPS =     1
-uint16 SERVICE_GLONASS = 2
-uint16 SERVICE_COMPASS = 4      # includes BeiDou.
-uint16 SERVICE_GALILEO = 8
-uint16 service
-";
-const NAV_SAT_FIX: &str = "\
-std_msgs/Header header
-NavSatStatus status
-float64 latitude
-float64 longitude
-float64 altitude
-float64[9] position_covariance
-uint8 COVARIANCE_TYPE_UNKNOWN = 0
-uint8 COVARIANCE_TYPE_APPROXIMATED = 1
-uint8 COVARIANCE_TYPE_DIAGONAL_KNOWN = 2
-uint8 COVARIANCE_TYPE_KNOWN = 3
-uint8 position_covariance_type
-";
-const IMAGE: &str = "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\n\
-    uint8 is_bigendian\nuint32 step\nuint8[] data\n";
-const CLOCK: &str = "builtin_interfaces/Time clock\n";
-const VECTOR3: &str = "float64 x\nfloat64 y\nfloat64 z\n";
-const TRANSFORM: &str = "Vector3 translation\nQuaternion rotation\n";
-const TRANSFORM_STAMPED: &str =
-    "std_msgs/Header header\nstring child_frame_id\nTransform transform\n";
-/// `tf2_msgs/msg/TFMessage.msg`; `msgs/ros/tf2_msgs` must define the same.
-pub(crate) const TF_MESSAGE: &str = "geometry_msgs/TransformStamped[] transforms\n";
-/// `mavros_msgs/msg/GlobalPositionTarget.msg`; `msgs/ros/mavros_msgs` must define the same.
-pub(crate) const GLOBAL_POSITION_TARGET: &str = "\
-std_msgs/Header header
-
-uint8 coordinate_frame
-uint8 FRAME_GLOBAL_INT = 5
-uint8 FRAME_GLOBAL_REL_ALT = 6
-uint8 FRAME_GLOBAL_TERRAIN_ALT = 11
-
-uint16 type_mask
-uint16 IGNORE_LATITUDE = 1
-uint16 IGNORE_LONGITUDE = 2
-uint16 IGNORE_ALTITUDE = 4
-uint16 IGNORE_VX = 8
-uint16 IGNORE_VY = 16
-uint16 IGNORE_VZ = 32
-uint16 IGNORE_AFX = 64
-uint16 IGNORE_AFY = 128
-uint16 IGNORE_AFZ = 256
-uint16 FORCE = 512
-uint16 IGNORE_YAW = 1024
-uint16 IGNORE_YAW_RATE = 2048
-
-float64 latitude
-float64 longitude
-float32 altitude
-geometry_msgs/Vector3 velocity
-geometry_msgs/Vector3 acceleration_or_force
-float32 yaw
-float32 yaw_rate
-";
 
 #[test]
 fn builtin_interfaces_match_upstream() {
@@ -123,6 +45,101 @@ fn geometry_msgs_match_upstream() {
     assert_matches_msg(&Vector3::default(), VECTOR3);
     assert_matches_msg(&Transform::default(), TRANSFORM);
     assert_matches_msg(&TransformStamped::default(), TRANSFORM_STAMPED);
+}
+
+#[test]
+fn diagnostic_msgs_match_upstream_with_levels() {
+    assert_matches_msg(&KeyValue::default(), KEY_VALUE);
+    // `byte` is an octet on the wire, as `uint8` is: the Rust field is a `u8`.
+    let status = DIAGNOSTIC_STATUS.replace("byte ", "uint8 ");
+    let full = DiagnosticStatus {
+        values: vec![KeyValue::default()],
+        ..DiagnosticStatus::default()
+    };
+    let def = assert_matches_msg(&full, &status);
+    let levels: Vec<(String, String)> = def
+        .constants
+        .iter()
+        .map(|c| (c.name.clone(), c.value.clone()))
+        .collect();
+    let ours = [
+        ("OK", DiagnosticStatus::OK),
+        ("WARN", DiagnosticStatus::WARN),
+        ("ERROR", DiagnosticStatus::ERROR),
+        ("STALE", DiagnosticStatus::STALE),
+    ]
+    .map(|(n, v)| (n.to_owned(), v.to_string()));
+    assert_eq!(levels, ours);
+    let array = DiagnosticArray {
+        status: vec![full],
+        ..DiagnosticArray::default()
+    };
+    assert_matches_msg(&array, DIAGNOSTIC_ARRAY);
+}
+
+#[test]
+fn visualization_msgs_and_paths_match_upstream() {
+    use crate::geometry_msgs::{Point, PoseStamped};
+    use crate::nav_msgs::Path;
+    use crate::sensor_msgs::CompressedImage;
+    use crate::std_msgs::ColorRGBA;
+    use crate::visualization_msgs::{Marker, MarkerArray, MeshFile, UVCoordinate};
+    assert_matches_msg(&ColorRGBA::default(), COLOR_RGBA);
+    let path = Path {
+        poses: vec![PoseStamped::default()],
+        ..Path::default()
+    };
+    assert_matches_msg(&path, PATH);
+    let image = CompressedImage {
+        data: vec![1],
+        ..CompressedImage::default()
+    };
+    assert_matches_msg(&image, COMPRESSED_IMAGE);
+    assert_matches_msg(&UVCoordinate::default(), UV_COORDINATE);
+    let mesh = MeshFile {
+        data: vec![1],
+        ..MeshFile::default()
+    };
+    assert_matches_msg(&mesh, MESH_FILE);
+    let marker = Marker {
+        points: vec![Point::default()],
+        colors: vec![ColorRGBA::default()],
+        texture: image,
+        uv_coordinates: vec![UVCoordinate::default()],
+        mesh_file: mesh,
+        ..Marker::default()
+    };
+    let def = assert_matches_msg(&marker, MARKER);
+    let constants: Vec<(String, String)> = def
+        .constants
+        .iter()
+        .map(|c| (c.name.clone(), c.value.clone()))
+        .collect();
+    let ours = [
+        ("ARROW", Marker::ARROW),
+        ("CUBE", Marker::CUBE),
+        ("SPHERE", Marker::SPHERE),
+        ("CYLINDER", Marker::CYLINDER),
+        ("LINE_STRIP", Marker::LINE_STRIP),
+        ("LINE_LIST", Marker::LINE_LIST),
+        ("CUBE_LIST", Marker::CUBE_LIST),
+        ("SPHERE_LIST", Marker::SPHERE_LIST),
+        ("POINTS", Marker::POINTS),
+        ("TEXT_VIEW_FACING", Marker::TEXT_VIEW_FACING),
+        ("MESH_RESOURCE", Marker::MESH_RESOURCE),
+        ("TRIANGLE_LIST", Marker::TRIANGLE_LIST),
+        ("ARROW_STRIP", Marker::ARROW_STRIP),
+        ("ADD", Marker::ADD),
+        ("MODIFY", Marker::MODIFY),
+        ("DELETE", Marker::DELETE),
+        ("DELETEALL", Marker::DELETEALL),
+    ]
+    .map(|(n, v)| (n.to_owned(), v.to_string()));
+    assert_eq!(constants, ours);
+    let array = MarkerArray {
+        markers: vec![marker],
+    };
+    assert_matches_msg(&array, MARKER_ARRAY);
 }
 
 #[test]

@@ -14,7 +14,7 @@ use futures::stream::{select_all, LocalBoxStream, StreamExt};
 use hetpatrol_protocol::Stamp;
 use serde::de::DeserializeOwned;
 
-use crate::{In, Shutdown};
+use crate::{In, Services, Shutdown};
 
 /// One item of a node's input.
 #[derive(Debug)]
@@ -32,15 +32,17 @@ pub enum Incoming<I> {
     Tick,
 }
 
-/// A node's subscriptions, merged.
+/// A node's subscriptions, merged, and its parameter services and diagnostics.
 pub struct Inputs<'a, I> {
     streams: Vec<LocalBoxStream<'a, Incoming<I>>>,
+    services: Option<Services<I>>,
 }
 
 impl<I> Default for Inputs<'_, I> {
     fn default() -> Self {
         Inputs {
             streams: Vec::new(),
+            services: None,
         }
     }
 }
@@ -51,14 +53,18 @@ impl<'a, I: 'a> Inputs<'a, I> {
         Inputs::default()
     }
 
-    /// Adds a subscription, each message mapped by `f`.
+    /// Adds a subscription, each message mapped by `f` (and counted for the diagnostics).
     pub fn add<T: DeserializeOwned + 'static>(&mut self, sub: &'a In<T>, f: impl Fn(T) -> I + 'a) {
         let topic = sub.topic().to_owned();
+        let traffic = sub.traffic().clone();
         self.streams.push(
             sub.inner()
                 .async_stream()
                 .map(move |r| match r {
-                    Ok((m, _)) => Incoming::Msg(f(m)),
+                    Ok((m, _)) => {
+                        traffic.count(false, &topic);
+                        Incoming::Msg(f(m))
+                    }
                     Err(e) => Incoming::Undecodable {
                         topic: topic.clone(),
                         error: e.to_string(),
@@ -68,6 +74,13 @@ impl<'a, I: 'a> Inputs<'a, I> {
         );
     }
 
+    /// Answers the node's parameter services and sends its diagnostics between inputs; an
+    /// accepted parameter set reaches the loop's closure as an [`Incoming::Msg`].
+    pub fn serve(mut self, services: Services<I>) -> Self {
+        self.services = Some(services);
+        self
+    }
+
     /// Runs until `on` breaks or `shutdown` is requested: every input goes to `on`, which
     /// returns how long to sleep at most before the next [`Incoming::Tick`].
     pub fn run(
@@ -75,7 +88,9 @@ impl<'a, I: 'a> Inputs<'a, I> {
         shutdown: &Shutdown,
         mut on: impl FnMut(Incoming<I>) -> ControlFlow<(), Duration>,
     ) {
+        let mut services = self.services;
         let mut merged = select_all(self.streams);
+        let mut applied = Vec::new();
         let mut wait = Duration::from_millis(10);
         smol::block_on(async {
             loop {
@@ -89,6 +104,14 @@ impl<'a, I: 'a> Inputs<'a, I> {
                 })
                 .await;
                 let item = next.unwrap_or(Incoming::Tick);
+                if let Some(s) = services.as_mut() {
+                    s.serve(&mut applied);
+                    for set in applied.drain(..) {
+                        if let ControlFlow::Break(()) = on(Incoming::Msg(set)) {
+                            return;
+                        }
+                    }
+                }
                 match on(item) {
                     ControlFlow::Break(()) => return,
                     ControlFlow::Continue(w) => wait = w,

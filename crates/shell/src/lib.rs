@@ -19,7 +19,10 @@
 //! * [`Shutdown`] — Ctrl-C (SIGINT/SIGTERM) or a caller's request ends every node loop, so
 //!   participants leave cleanly.
 //! * [`Rejects`] — the per-topic counters of malformed messages a shell refused, each
-//!   logged once with its reason.
+//!   logged once with its reason; [`Traffic`], the messages taken in and sent per topic.
+//! * [`services`] — every node's parameter services over its [`ParameterTable`]
+//!   ([`parameters`]: `ros2 param list/get/describe/set`), and its health on `/diagnostics`
+//!   once a second: refusals per topic and reason, message rates, the time mode.
 //! * [`convert`] — pure translations between messages and the core types of
 //!   `hetpatrol_protocol`, with every check a message gets at the edge.
 //!
@@ -36,9 +39,11 @@ mod driver;
 pub mod edge;
 mod history;
 mod node;
+pub mod parameters;
 pub mod qos;
 pub mod rosout;
 mod runtime;
+pub mod services;
 mod vehicle;
 pub mod wire;
 
@@ -47,7 +52,12 @@ pub use context::{Discovery, Range, MAX_DOMAIN_ID};
 pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
 pub use history::{Recovered, Recovery, HISTORY_SETTLE};
 pub use node::{ros_name, In, NodeSetup, Out, RosNode};
-pub use runtime::{init_logging, init_test_logging, node_main, quiet_dds_logs, Rejects, Shutdown};
+pub use parameters::ParameterTable;
+pub use runtime::{
+    init_logging, init_test_logging, node_main, node_main_with, quiet_dds_logs, Rejects, Shutdown,
+    Traffic,
+};
+pub use services::{Notes, Services};
 pub use vehicle::{FleetTime, TimeMsg, VehicleIn, VehicleMsg, VehicleOut, VehicleUpdate};
 
 pub use ros2_client;

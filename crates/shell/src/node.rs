@@ -14,7 +14,9 @@ use ros2_client::{
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::{normalise_namespace, qos, resolve, Discovery, Error, Rejects, RosArgs, Shutdown};
+use crate::{
+    normalise_namespace, qos, resolve, Discovery, Error, Rejects, RosArgs, Shutdown, Traffic,
+};
 
 /// Everything a node shell needs before it creates DDS entities.
 #[derive(Clone, Debug)]
@@ -110,6 +112,23 @@ impl NodeSetup {
         Ok(self.params.node(section, &self.namespace)?)
     }
 
+    /// The parameter table of this node's own `params` (as [`NodeSetup::node_params`] made
+    /// them), with `use_sim_time` and `lockstep`; the names in `live` the node applies while
+    /// running ([`crate::services`]).
+    pub fn parameter_table<T>(&self, params: &T, live: &[&str]) -> crate::ParameterTable
+    where
+        T: Serialize + DeserializeOwned + Default + hetpatrol_params::Validate,
+    {
+        crate::ParameterTable::new(
+            params,
+            &[
+                ("use_sim_time", self.use_sim_time()),
+                ("lockstep", self.lockstep()),
+            ],
+            live,
+        )
+    }
+
     /// Whether `use_sim_time` is set for this node.
     pub fn use_sim_time(&self) -> bool {
         self.params.use_sim_time(&self.name, &self.namespace)
@@ -159,8 +178,10 @@ impl NodeSetup {
             namespace: self.namespace.clone(),
             name: self.name.clone(),
             remaps: self.remaps.clone(),
-            rejects: self.rejects.clone(),
+            rejects: self.rejects.child(),
+            traffic: Traffic::default(),
             lockstep: self.lockstep(),
+            sim_time: self.use_sim_time(),
         })
     }
 }
@@ -189,7 +210,9 @@ pub struct RosNode {
     name: String,
     remaps: Vec<(String, String)>,
     rejects: Rejects,
+    traffic: Traffic,
     lockstep: bool,
+    sim_time: bool,
 }
 
 impl RosNode {
@@ -206,6 +229,25 @@ impl RosNode {
     /// The reject counters.
     pub fn rejects(&self) -> &Rejects {
         &self.rejects
+    }
+
+    /// The message counters.
+    pub fn traffic(&self) -> &Traffic {
+        &self.traffic
+    }
+
+    /// Whether the node runs in lockstep.
+    pub fn lockstep(&self) -> bool {
+        self.lockstep
+    }
+
+    /// The node's time mode, as its diagnostics name it.
+    pub fn lockstep_mode(&self) -> &'static str {
+        match (self.lockstep, self.sim_time) {
+            (true, _) => "lockstep",
+            (false, true) => "free running on sim time",
+            (false, false) => "free running on wall time",
+        }
     }
 
     /// The fully qualified name `topic` resolves to in this node (namespace, remaps).
@@ -260,6 +302,7 @@ impl RosNode {
             topic: full,
             node: self.name.clone(),
             rejects: self.rejects.clone(),
+            traffic: self.traffic.clone(),
         })
     }
 
@@ -296,6 +339,7 @@ impl RosNode {
         Ok(In {
             subscription,
             topic: full,
+            traffic: self.traffic.clone(),
         })
     }
 
@@ -358,13 +402,17 @@ pub struct Out<T: Serialize> {
     topic: String,
     node: String,
     rejects: Rejects,
+    traffic: Traffic,
 }
 
 impl<T: Serialize + std::fmt::Debug> Out<T> {
     /// Publishes `msg`; whether it went out.
     pub fn publish(&self, msg: T) -> bool {
         match self.publisher.publish(msg) {
-            Ok(()) => true,
+            Ok(()) => {
+                self.traffic.count(true, &self.topic);
+                true
+            }
             Err(e) => {
                 self.rejects
                     .reject(&self.node, &self.topic, "publish_failed", &e);
@@ -383,6 +431,7 @@ impl<T: Serialize + std::fmt::Debug> Out<T> {
 pub struct In<T> {
     subscription: Subscription<T>,
     topic: String,
+    traffic: Traffic,
 }
 
 impl<T: DeserializeOwned + 'static> In<T> {
@@ -394,6 +443,11 @@ impl<T: DeserializeOwned + 'static> In<T> {
     /// The ros2-client subscription.
     pub fn inner(&self) -> &Subscription<T> {
         &self.subscription
+    }
+
+    /// The node's message counters.
+    pub fn traffic(&self) -> &Traffic {
+        &self.traffic
     }
 
     /// Takes everything that arrives until the topic has been quiet for `quiet`, or `limit`

@@ -39,6 +39,15 @@ pub fn for_class(class: QosClass) -> QosProfile {
     })
 }
 
+/// The profile of service requests and replies, as `rmw_qos_profile_services_default`:
+/// reliable, volatile, keep last 10.
+pub fn services() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Wait(SEND_WAIT))
+        .durability(DdsDurability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
 /// The profile a subscription to a topic of `class` uses (see the module docs).
 pub fn subscription(class: QosClass, lockstep: bool) -> QosProfile {
     match class {

@@ -50,22 +50,41 @@ impl Shutdown {
 ///
 /// The first few rejects of each topic are logged at `warn` with their reason; later ones
 /// every hundredth, so a flood of garbage cannot drown the log.
+///
+/// A node counts into a [`Rejects::child`] of its launch's counters, so that its diagnostics
+/// report its own refusals while the launch's summary sees every node's.
 #[derive(Clone, Debug, Default)]
-pub struct Rejects(Arc<Mutex<BTreeMap<(String, String), u64>>>);
+pub struct Rejects {
+    counts: Arc<Mutex<BTreeMap<(String, String), u64>>>,
+    parent: Option<Box<Rejects>>,
+}
 
 impl Rejects {
+    /// Counters of their own that also count into these.
+    pub fn child(&self) -> Rejects {
+        Rejects {
+            counts: Arc::default(),
+            parent: Some(Box::new(self.clone())),
+        }
+    }
+
+    fn bump(&self, topic: &str, kind: &str) -> u64 {
+        if let Some(p) = &self.parent {
+            p.bump(topic, kind);
+        }
+        let mut m = match self.counts.lock() {
+            Ok(m) => m,
+            Err(p) => p.into_inner(),
+        };
+        let c = m.entry((topic.to_owned(), kind.to_owned())).or_insert(0);
+        *c += 1;
+        *c
+    }
+
     /// Records that a message on `topic` was refused; `kind` is a short stable label
     /// (`off_map`, `non_finite`…) and `reason` the full explanation.
     pub fn reject(&self, node: &str, topic: &str, kind: &str, reason: &dyn Display) {
-        let n = {
-            let mut m = match self.0.lock() {
-                Ok(m) => m,
-                Err(p) => p.into_inner(),
-            };
-            let c = m.entry((topic.to_owned(), kind.to_owned())).or_insert(0);
-            *c += 1;
-            *c
-        };
+        let n = self.bump(topic, kind);
         if n <= 5 || n % 100 == 0 {
             tracing::warn!(node, topic, kind, count = n, "rejected a message: {reason}");
         }
@@ -78,7 +97,7 @@ impl Rejects {
 
     /// How many messages on `topic` were refused as `kind`.
     pub fn count(&self, topic: &str, kind: &str) -> u64 {
-        let m = match self.0.lock() {
+        let m = match self.counts.lock() {
             Ok(m) => m,
             Err(p) => p.into_inner(),
         };
@@ -94,13 +113,42 @@ impl Rejects {
 
     /// `(topic, kind, count)` rows, sorted.
     pub fn counts(&self) -> Vec<(String, String, u64)> {
-        let m = match self.0.lock() {
+        let m = match self.counts.lock() {
             Ok(m) => m,
             Err(p) => p.into_inner(),
         };
         m.iter()
             .map(|((t, k), c)| (t.clone(), k.clone(), *c))
             .collect()
+    }
+}
+
+/// Counters of the messages a node took in and sent out, per topic, for its diagnostics.
+/// Cheap to clone (shared).
+#[derive(Clone, Debug, Default)]
+pub struct Traffic(Arc<Mutex<BTreeMap<(bool, String), u64>>>);
+
+impl Traffic {
+    /// Counts one message on `topic`, sent (`outgoing`) or taken in.
+    pub fn count(&self, outgoing: bool, topic: &str) {
+        let mut m = match self.0.lock() {
+            Ok(m) => m,
+            Err(p) => p.into_inner(),
+        };
+        match m.get_mut(&(outgoing, topic.to_owned())) {
+            Some(c) => *c += 1,
+            None => {
+                m.insert((outgoing, topic.to_owned()), 1);
+            }
+        }
+    }
+
+    /// `(outgoing, topic)` → messages so far.
+    pub fn counts(&self) -> BTreeMap<(bool, String), u64> {
+        match self.0.lock() {
+            Ok(m) => m.clone(),
+            Err(p) => p.into_inner().clone(),
+        }
     }
 }
 
@@ -170,6 +218,20 @@ pub fn node_main<T, E>(
 where
     E: std::error::Error + 'static,
 {
+    node_main_with(node, default_namespace, 0, run)
+}
+
+/// [`node_main`] for a binary that takes `positional` arguments of its own before
+/// `--ros-args` (it reads them itself).
+pub fn node_main_with<T, E>(
+    node: &str,
+    default_namespace: &str,
+    positional: usize,
+    run: impl FnOnce(&crate::NodeSetup) -> Result<T, E>,
+) -> std::process::ExitCode
+where
+    E: std::error::Error + 'static,
+{
     let outcome = (|| -> Result<(), Box<dyn std::error::Error>> {
         let (own, ros) = crate::RosArgs::parse(std::env::args().skip(1))?;
         let names = ros.names_for(node);
@@ -181,7 +243,7 @@ where
         for n in notes {
             tracing::warn!("{n}");
         }
-        if let Some(a) = own.first() {
+        if let Some(a) = own.get(positional) {
             return Err(format!("unknown option {a:?} (ROS arguments go after --ros-args)").into());
         }
         let setup = crate::NodeSetup::from_ros_args(&ros, node, default_namespace)?;
@@ -222,6 +284,10 @@ mod tests {
                 ("/b".to_owned(), "off_map".to_owned(), 1)
             ]
         );
+        let node = r.child();
+        node.reject("n", "/a", "nan", &"value is NaN");
+        assert_eq!(node.total(), 1, "a child counts its own");
+        assert_eq!(r.count("/a", "nan"), 3, "and into its parent");
         let s = Shutdown::new();
         assert!(!s.requested());
         s.clone().request();

@@ -25,6 +25,7 @@ use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, RewardModel};
 use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::services;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
     VehicleUpdate, WallClock,
@@ -65,6 +66,7 @@ pub fn agent_of(token: &str, kind: AgentKind) -> Result<AgentId, Error> {
 pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let agent = agent_of(setup.namespace_token(), AgentKind::Asv)?;
     let params: AsvParams = setup.node_params("asv")?;
+    let table = setup.parameter_table(&params, &[]);
     let world: WorldParams = setup.params.node("world_sim", "")?;
     let rewards: RewardModel = setup.params.node("coordinator", "")?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
@@ -115,7 +117,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     } else {
         None
     };
-    let mut inputs = Inputs::new();
+    let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     if let Some((e, i)) = &guidance {
         inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
         inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));

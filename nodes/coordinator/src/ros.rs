@@ -32,6 +32,7 @@ use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::services;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, TimeMsg, WallClock,
 };
@@ -92,6 +93,7 @@ pub fn metrics_msg(m: &MetricsReport) -> FleetMetrics {
 /// Setup failures.
 pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let params: CoordinatorParams = setup.node_params("coordinator")?;
+    let table = setup.parameter_table(&params, &[]);
     let world: WorldParams = setup.params.node("world_sim", "")?;
     let est: EstimatorSection = setup.params.node("estimator", "")?;
     let drone: hetpatrol_drone::DroneParams = setup.params.node("drone_camera", "")?;
@@ -184,7 +186,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             }
         }
     }
-    let mut inputs = Inputs::new();
+    let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     inputs.add(&tf, In::Tf);
     for (a, s) in &samples {
         let a = *a;

@@ -22,6 +22,7 @@ use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentKind, GuideMap, RewardModel};
 use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::services;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
     VehicleUpdate, WallClock,
@@ -55,6 +56,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             ))
         })?;
     let params: DroneParams = setup.node_params("drone_camera")?;
+    let table = setup.parameter_table(&params, &[]);
     let world: WorldParams = setup.params.node("world_sim", "")?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
     if !roster.contains(agent) {
@@ -108,7 +110,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     } else {
         None
     };
-    let mut inputs = Inputs::new();
+    let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     if let Some((e, i, c)) = &guidance {
         inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
         inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));

@@ -139,6 +139,12 @@ impl EstimatorNode {
         &self.obs
     }
 
+    /// Changes the shortest time between two free-running estimates (a parameter set while
+    /// running); the next estimate is due that long after the last one.
+    pub fn set_period_s(&mut self, period_s: f64) {
+        self.cfg.period_s = period_s;
+    }
+
     /// The estimator's name.
     pub fn estimator_name(&self) -> &str {
         self.estimator.name()

@@ -30,6 +30,7 @@ use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::services;
 use hetpatrol_shell::{
     Error, FleetTime, Incoming, Inputs, NodeSetup, Recovered, Recovery, TimeMsg, WallClock,
 };
@@ -43,6 +44,8 @@ enum In {
     Snapshot(AgentId, DroneSnapshot),
     Time(TimeMsg),
     Tf(TFMessage),
+    /// Its params after a set of a live one (`estimate_period_s`).
+    Params(EstimatorParams),
 }
 
 /// Runs the estimator until shutdown; returns it as it ended.
@@ -51,6 +54,8 @@ enum In {
 /// Setup failures (the estimator cannot be built, the map does not load).
 pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let params: EstimatorParams = setup.node_params("estimator")?;
+    let table = setup.parameter_table(&params, &["estimate_period_s"]);
+    let mut period_s = params.estimate_period_s;
     let world: WorldParams = setup.params.node("world_sim", "")?;
     let drone: DroneParams = setup.params.node("drone_camera", "")?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
@@ -138,7 +143,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             }
         }
     }
-    let mut inputs = Inputs::new();
+    let mut inputs = Inputs::new().serve(node.services(table, services::typed(In::Params))?);
     for (a, s) in &samples {
         let a = *a;
         inputs.add(s, move |m| In::Sample(a, m));
@@ -202,6 +207,10 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                     poses.insert(p.agent, p);
                 }
             }
+            Incoming::Msg(In::Params(p)) => {
+                period_s = p.estimate_period_s;
+                core.set_period_s(period_s);
+            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
@@ -234,7 +243,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
         let wait = if lockstep {
             Duration::from_millis(50)
         } else {
-            Duration::from_secs_f64(params.estimate_period_s.clamp(0.001, 0.05))
+            Duration::from_secs_f64(period_s.clamp(0.001, 0.05))
         };
         ControlFlow::Continue(wait)
     });

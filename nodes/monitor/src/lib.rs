@@ -6,14 +6,18 @@
 //! * [`Trails`] — every vehicle's path, cell by cell, from its poses: the one decoder of
 //!   trails, for the live monitor and the headless renders alike.
 //! * [`MonitorNode`] — metrics over time, the latest estimate, idleness maps and ground
-//!   truth, the trails, and a progress line about once a second; [`csv`] turns the metrics
-//!   into the run's CSV.
+//!   truth, the trails, every vehicle's latest pose and goal, and a progress line about once
+//!   a second; [`csv`] turns the metrics into the run's CSV.
+//! * [`markers`] — the fleet for rviz2: a `MarkerArray` and a `nav_msgs/Path` per vehicle.
 //!
 //! | direction | topic | what |
 //! |---|---|---|
 //! | in | `/fleet/metrics` | the coordinator's metrics |
 //! | in | `/importance_estimate`, `/idleness/asv`, `/idleness/total`, `/world/ground_truth` | the latest maps |
 //! | in | `/tf` | every vehicle's pose: the trails |
+//! | in | `/<vehicle>/goal` | each planner's goal |
+//! | out | `/fleet/markers` | `visualization_msgs/MarkerArray`, about once a second and at the end |
+//! | out | `/<vehicle>/path` | `nav_msgs/Path`, the same |
 //!
 //! ```
 //! use hetpatrol_grid::{Cell, Enu};
@@ -25,7 +29,9 @@
 //! assert_eq!(t.of(AgentId::asv(0)), &[Cell::new(1, 1), Cell::new(1, 3)]);
 //! ```
 #![warn(missing_docs)]
+#![cfg_attr(test, allow(clippy::unwrap_used))]
 
+pub mod markers;
 #[cfg(feature = "ros")]
 pub mod ros;
 
@@ -95,6 +101,8 @@ pub enum MonitorInput<'a> {
     Truth(&'a [f32]),
     /// Vehicle poses.
     Poses(&'a [VehiclePose]),
+    /// A planner's goal, in `map`.
+    Goal(AgentId, hetpatrol_grid::Enu),
     /// The wall clock, seconds since start.
     Wall(f64),
 }
@@ -114,6 +122,10 @@ pub struct MonitorNode {
     pub truth: Option<Vec<f32>>,
     /// The vehicles' paths.
     pub trails: Trails,
+    /// Each vehicle's latest pose.
+    pub poses: BTreeMap<AgentId, VehiclePose>,
+    /// Each vehicle's latest goal, in `map`.
+    pub goals: BTreeMap<AgentId, hetpatrol_grid::Enu>,
     wall: f64,
     last_print: f64,
 }
@@ -134,7 +146,17 @@ impl MonitorNode {
             MonitorInput::AsvIdleness(f) => self.asv_idleness = Some(f.to_vec()),
             MonitorInput::TotalIdleness(f) => self.total_idleness = Some(f.to_vec()),
             MonitorInput::Truth(f) => self.truth = Some(f.to_vec()),
-            MonitorInput::Poses(p) => self.trails.record(p),
+            MonitorInput::Poses(p) => {
+                self.trails.record(p);
+                for q in p {
+                    if self.poses.get(&q.agent).is_none_or(|o| o.stamp <= q.stamp) {
+                        self.poses.insert(q.agent, *q);
+                    }
+                }
+            }
+            MonitorInput::Goal(a, g) => {
+                self.goals.insert(a, g);
+            }
             MonitorInput::Wall(t) => self.wall = self.wall.max(t),
         }
         None

@@ -5,23 +5,32 @@
 //! | in | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | map |
 //! | in | `/importance_estimate`, `/idleness/asv`, `/idleness/total`, `/world/ground_truth` | `std_msgs/Float32MultiArray` | map |
 //! | in | `/tf` | `tf2_msgs/TFMessage` | tf |
+//! | in | `/<vehicle>/goal` | `geometry_msgs/PoseStamped` | command |
+//! | out | `/fleet/markers` | `visualization_msgs/MarkerArray` ([`crate::markers`]) | map |
+//! | out | `/<vehicle>/path` | `nav_msgs/Path` | map |
+use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use hetpatrol_coordinator::MetricsReport;
+use hetpatrol_msgs::geometry_msgs::PoseStamped;
 use hetpatrol_msgs::hetpatrol_msgs::FleetMetrics;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
+use hetpatrol_protocol::AgentId;
 use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::services;
 use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, WallClock};
 use hetpatrol_world::WorldParams;
 
+use crate::markers::View;
 use crate::{MonitorInput, MonitorNode};
 
 enum In {
     Metrics(FleetMetrics),
     Tf(TFMessage),
+    Goal(AgentId, PoseStamped),
 }
 
 /// The metrics message as the coordinator's report.
@@ -63,6 +72,33 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     let total = node.subscription(&topics::TOTAL_IDLENESS, None)?;
     let truth = node.subscription(&topics::GROUND_TRUTH, None)?;
     let tf = node.subscription(&topics::TF, None)?;
+    let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
+    let mut goals = Vec::new();
+    let mut paths = BTreeMap::new();
+    for a in roster.agents() {
+        let id = a.to_string();
+        goals.push((a, node.subscription(&topics::GOAL, Some(&id))?));
+        paths.insert(a, node.publisher(&topics::PATH, Some(&id))?);
+    }
+    let markers = node.publisher(&topics::MARKERS, None)?;
+    let camera_side = world.influence_side;
+    // The view for rviz2, from what the core holds.
+    let draw = |core: &MonitorNode, stamp| {
+        let view = View {
+            georef: &georef,
+            trails: &core.trails,
+            poses: &core.poses,
+            goals: &core.goals,
+            camera_side,
+            stamp,
+        };
+        markers.publish(crate::markers::markers(&view));
+        for (a, out) in &paths {
+            if !core.trails.of(*a).is_empty() {
+                out.publish(crate::markers::path(&view, *a));
+            }
+        }
+    };
     // The maps are latched and only the latest is drawn: they are read when the progress
     // timer fires and at the end, not on every update, which would cost the fleet a
     // deserialisation of every map of every state.
@@ -87,11 +123,17 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
             }
         }
     };
-    let mut inputs = Inputs::new();
+    let table = setup.parameter_table(&hetpatrol_shell::parameters::NoParams {}, &[]);
+    let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     inputs.add(&metrics, In::Metrics);
     inputs.add(&tf, In::Tf);
+    for (a, s) in &goals {
+        let a = *a;
+        inputs.add(s, move |m| In::Goal(a, m));
+    }
     let clock = WallClock::new();
     let mut last_read = f64::NEG_INFINITY;
+    let mut last_draw = f64::NEG_INFINITY;
     inputs.run(&setup.shutdown, |item| {
         let mut core = match seen.lock() {
             Ok(c) => c,
@@ -108,6 +150,13 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
             Incoming::Msg(In::Tf(m)) => {
                 core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0))
             }
+            Incoming::Msg(In::Goal(a, m)) => match cv::goal_from_msg(&georef, a, &m) {
+                Ok(g) => core.handle(MonitorInput::Goal(a, georef.cell_to_enu(g.cell))),
+                Err(r) => {
+                    rejects.refuse(&name, &format!("/{a}/goal"), &r);
+                    None
+                }
+            },
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error);
                 None
@@ -116,6 +165,10 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         };
         if let Some(l) = line.filter(|_| !quiet) {
             println!("{l}");
+        }
+        if now - last_draw >= DRAW_PERIOD_S {
+            last_draw = now;
+            draw(&core, wall_time(&clock));
         }
         ControlFlow::Continue(Duration::from_millis(100))
     });
@@ -133,8 +186,18 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0));
     }
     read_grids(&mut core);
+    draw(&core, wall_time(&clock));
     Ok(())
 }
+
+/// The markers' stamp: the wall clock, as rviz2 takes them (the poses inside are the fleet's
+/// latest, whatever the time base).
+fn wall_time(clock: &WallClock) -> hetpatrol_msgs::builtin_interfaces::Time {
+    cv::time_of(clock.now())
+}
+
+/// How often the monitor sends its markers and paths, seconds.
+const DRAW_PERIOD_S: f64 = 1.0;
 
 /// How often the monitor reads the latest maps, seconds.
 const GRID_PERIOD_S: f64 = 0.5;

@@ -33,6 +33,7 @@ use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, Reject};
 use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::services;
 use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, WallClock};
 
 use crate::{TimeBase, WorldConfig, WorldInput, WorldNode, WorldOutput, WorldParams};
@@ -78,6 +79,7 @@ pub fn config(setup: &NodeSetup, params: &WorldParams, clock: &WallClock) -> Wor
 /// Parameters out of range, a map that does not load, DDS refusing to create an entity.
 pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
     let params: WorldParams = setup.node_params("world_sim")?;
+    let table = setup.parameter_table(&params, &[]);
     let loaded = params
         .map_source()
         .load()
@@ -124,7 +126,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
     let idleness = node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?;
     let tf = node.subscription(&topics::TF, None)?;
 
-    let mut inputs = Inputs::new();
+    let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     for (a, s) in &goal_subs {
         let a = *a;
         inputs.add(s, move |m| In::Goal(a, m));

@@ -1,0 +1,596 @@
+//! `hetpatrol replay`: a recorded mission played again to a fresh estimator and coordinator.
+//!
+//! The recording's inputs to those two nodes (water samples, drone snapshots, poses, the
+//! clock or the lockstep ticks, the truth, claims) are published again over DDS by a
+//! `mission_player` node, with their recorded types and QoS classes; the nodes are the same
+//! `estimator` and `coordinator` a launch runs, and nothing of what they published in the
+//! recording is played. So the replay is the live protocol end to end, with a file instead of
+//! the world and the vehicles, and a real vehicle's mission replays as a simulated one does.
+//!
+//! * A lockstep recording (it has `/lockstep/tick`) is played as fast as the nodes answer:
+//!   each tick is a barrier, published once the estimate and the idleness of the tick before
+//!   are out, as the world itself waits for them. The nodes then compute exactly what they
+//!   computed live, so the replay's final estimate is the live run's.
+//! * Any other recording is played at its recorded pace (`--rate` times it).
+//!
+//! The params must describe the recorded fleet (its map and vehicles), as for the launch that
+//! made it. The outputs are the launch's: an end-of-run PNG, the metrics CSV, and with `--out`
+//! a new MCAP of the replay.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context, Result};
+use clap::Args;
+use hetpatrol_coordinator::CoordinatorNode;
+use hetpatrol_estimator::EstimatorNode;
+use hetpatrol_monitor::MonitorNode;
+use hetpatrol_msgs::hetpatrol_msgs::LockstepTick;
+use hetpatrol_msgs::topics::{self, Scope, Topic};
+use hetpatrol_msgs::RosType;
+use hetpatrol_protocol::{AgentId, Stamp};
+use hetpatrol_shell::convert as cv;
+use hetpatrol_shell::{wire, Discovery, NodeSetup, Out, RosNode, Shutdown};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::launch::{spawn_monitor, spawn_node, Finished, LaunchPlan};
+
+/// `hetpatrol replay`.
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// The recording (`hetpatrol launch --record`, `hetpatrol record`, or any MCAP of the
+    /// suite's topics in CDR).
+    pub recording: PathBuf,
+    /// ROS 2 params file of the recorded fleet (default: the shipped one).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Parameter override `node:name:=value`; repeatable (give those of the recorded launch).
+    #[arg(short = 'p', long = "param", value_name = "NODE:NAME:=VALUE")]
+    pub overrides: Vec<String>,
+    /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
+    #[arg(long)]
+    pub domain: Option<u16>,
+    /// Playing speed of a recording without lockstep: recorded seconds per wall second.
+    #[arg(long, default_value_t = 1.0)]
+    pub rate: f64,
+    /// PNG of the replay's end.
+    #[arg(long, default_value = "hetpatrol_replay.png")]
+    pub png: PathBuf,
+    /// CSV of the replay's fleet metrics.
+    #[arg(long, default_value = "hetpatrol_replay.csv")]
+    pub csv: PathBuf,
+    /// Also record the replay (what was played and what the nodes made of it) to this MCAP.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub out: Option<PathBuf>,
+}
+
+/// One recorded message to play.
+#[derive(Clone, Debug)]
+pub struct Played {
+    /// When it was recorded, ns.
+    pub log_time: u64,
+    /// Its topic.
+    pub topic: String,
+    /// Its CDR payload.
+    pub cdr: Vec<u8>,
+}
+
+/// What a replay ends with.
+pub struct Replayed {
+    /// The estimator as it ended.
+    pub estimator: EstimatorNode,
+    /// The coordinator as it ended.
+    pub coordinator: CoordinatorNode,
+    /// What the monitor saw.
+    pub monitor: MonitorNode,
+    /// Messages played.
+    pub played: usize,
+    /// Recorded messages left out: the nodes' own outputs, and topics the suite does not
+    /// know.
+    pub skipped: usize,
+}
+
+/// Publishes recorded payloads of one topic, decoded as its type first, so a corrupt one is
+/// refused here, not sent.
+trait Player {
+    fn play(&self, cdr: &[u8]) -> Result<(), String>;
+}
+
+struct Typed<T: Serialize>(Out<T>);
+
+impl<T: Serialize + DeserializeOwned + std::fmt::Debug> Player for Typed<T> {
+    fn play(&self, cdr: &[u8]) -> Result<(), String> {
+        let m: T = wire::decode(cdr).map_err(|e| e.to_string())?;
+        self.0.publish(m);
+        Ok(())
+    }
+}
+
+fn player<T: RosType + Serialize + DeserializeOwned + std::fmt::Debug + 'static>(
+    node: &mut RosNode,
+    players: &mut BTreeMap<String, Box<dyn Player>>,
+    topic: &Topic<T>,
+    agents: &[AgentId],
+) -> Result<(), hetpatrol_shell::Error> {
+    if topic.scope == Scope::Global {
+        let out = node.publisher(topic, None)?;
+        players.insert(out.topic().to_owned(), Box::new(Typed(out)));
+        return Ok(());
+    }
+    for a in agents {
+        let out = node.publisher(topic, Some(&a.to_string()))?;
+        players.insert(out.topic().to_owned(), Box::new(Typed(out)));
+    }
+    Ok(())
+}
+
+/// The inputs of the estimator and the coordinator: every topic the world and the vehicles
+/// publish. The nodes' own outputs are not played: they are what the replay makes again.
+macro_rules! played {
+    ($($t:ident),+ $(,)?) => {
+        fn players(
+            node: &mut RosNode,
+            agents: &[AgentId],
+        ) -> Result<BTreeMap<String, Box<dyn Player>>, hetpatrol_shell::Error> {
+            let mut players = BTreeMap::new();
+            $(player(node, &mut players, &topics::$t, agents)?;)+
+            Ok(players)
+        }
+    };
+}
+
+played!(
+    CLOCK,
+    MAP,
+    MAP_DATUM,
+    GROUND_TRUTH,
+    LOCKSTEP_TICK,
+    TF,
+    FLEET_CLAIMS,
+    POSE,
+    FIX,
+    WATER_SAMPLE,
+    CAPTURE,
+    SNAPSHOT,
+    GOAL,
+    GOAL_FIX,
+);
+
+/// Every message of the MCAP file at `path`, in log-time order (CDR channels only).
+///
+/// # Errors
+/// A file that cannot be read or is not MCAP.
+pub fn read(path: &Path) -> Result<Vec<Played>> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut out = Vec::new();
+    for m in mcap::MessageStream::new(&bytes)
+        .with_context(|| format!("{} is not an MCAP file", path.display()))?
+    {
+        let m = m.with_context(|| format!("a corrupt record in {}", path.display()))?;
+        if m.channel.message_encoding != "cdr" {
+            continue;
+        }
+        out.push(Played {
+            log_time: m.log_time,
+            topic: m.channel.topic.clone(),
+            cdr: m.data.into_owned(),
+        });
+    }
+    // Stable: messages logged at one instant keep the order they were written in.
+    out.sort_by_key(|p| p.log_time);
+    Ok(out)
+}
+
+/// The latest stamps the played-to nodes published for a state.
+struct Answers {
+    estimate: hetpatrol_shell::In<hetpatrol_msgs::sensor_msgs::Image>,
+    idleness: hetpatrol_shell::In<hetpatrol_msgs::sensor_msgs::Image>,
+    latest: (Option<Stamp>, Option<Stamp>),
+}
+
+impl Answers {
+    fn take(&mut self) {
+        while let Ok(Some((m, _))) = self.estimate.inner().take() {
+            self.latest.0 = Some(cv::stamp_of(m.header.stamp));
+        }
+        while let Ok(Some((m, _))) = self.idleness.inner().take() {
+            self.latest.1 = Some(cv::stamp_of(m.header.stamp));
+        }
+    }
+
+    /// Waits until both answered `stamp`.
+    fn wait(&mut self, stamp: Stamp, limit: Duration, stop: &Shutdown) -> Result<()> {
+        let t0 = Instant::now();
+        loop {
+            self.take();
+            let answered = |s: Option<Stamp>| s.is_some_and(|s| s >= stamp);
+            if answered(self.latest.0) && answered(self.latest.1) {
+                return Ok(());
+            }
+            if stop.requested() {
+                bail!("stopped");
+            }
+            if t0.elapsed() >= limit {
+                bail!(
+                    "no estimate and idleness for the state at {stamp} within {limit:?} (estimate at {:?}, idleness at {:?}): do the params match the recorded fleet?",
+                    self.latest.0,
+                    self.latest.1
+                );
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
+/// Plays `messages` to a fresh estimator and coordinator of `plan` on `discovery` (and a
+/// recorder into `out`); their final states.
+///
+/// # Errors
+/// Params that do not fit the recording, a node that fails, a lockstep state never answered.
+pub fn replay(
+    plan: &LaunchPlan,
+    messages: &[Played],
+    discovery: Discovery,
+    rate: f64,
+    out: Option<&Path>,
+) -> Result<Replayed> {
+    let lockstep_file = messages
+        .iter()
+        .any(|m| m.topic == topics::LOCKSTEP_TICK.name);
+    let lockstep = plan.file.lockstep("estimator", "/");
+    if lockstep_file != lockstep {
+        bail!(
+            "the recording {} lockstep ticks but the params run the estimator {}: give the params of the recorded launch",
+            if lockstep_file { "has" } else { "has no" },
+            if lockstep { "in lockstep" } else { "free running" }
+        );
+    }
+    if !(rate.is_finite() && rate > 0.0) {
+        bail!("--rate must be > 0");
+    }
+    let recorder = out
+        .map(|p| crate::record::Recorder::start(&plan.file, discovery, p))
+        .transpose()?;
+    let stop = Shutdown::new();
+    let (seen, monitor) = spawn_monitor(plan, discovery, &stop, true)?;
+    let mut nodes = Vec::new();
+    for name in ["estimator", "coordinator"] {
+        let mut setup = NodeSetup::new(discovery, plan.file.clone(), "/", name, stop.clone())?;
+        let (tx, rx) = std::sync::mpsc::channel();
+        setup.ready = Some(tx);
+        nodes.push(spawn_node(setup)?);
+        let _ = rx.recv_timeout(Duration::from_secs(10));
+    }
+    let played = play(plan, messages, discovery, lockstep, rate, &stop);
+    stop.request();
+    let (mut estimator, mut coordinator) = (None, None);
+    for h in nodes {
+        match h.join() {
+            Ok(Ok(Finished::Estimator(e))) => estimator = Some(*e),
+            Ok(Ok(Finished::Coordinator(c))) => coordinator = Some(*c),
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => tracing::warn!("a replayed node stopped: {e}"),
+            Err(_) => tracing::warn!("a replayed node panicked"),
+        }
+    }
+    let _ = monitor.join();
+    if let Some(r) = recorder {
+        r.finish()?;
+    }
+    let (played, skipped) = played?;
+    let monitor = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
+    match (estimator, coordinator) {
+        (Some(estimator), Some(coordinator)) => Ok(Replayed {
+            estimator,
+            coordinator,
+            monitor,
+            played,
+            skipped,
+        }),
+        _ => bail!("the estimator or the coordinator stopped during the replay"),
+    }
+}
+
+/// The player's part: publishes the messages, ticks as barriers; (played, skipped).
+fn play(
+    plan: &LaunchPlan,
+    messages: &[Played],
+    discovery: Discovery,
+    lockstep: bool,
+    rate: f64,
+    stop: &Shutdown,
+) -> Result<(usize, usize)> {
+    let setup = NodeSetup::new(
+        discovery,
+        plan.file.clone(),
+        "/",
+        "mission_player",
+        stop.clone(),
+    )?;
+    let mut node = setup.node()?;
+    let agents: Vec<AgentId> = plan.roster.agents().collect();
+    let players = players(&mut node, &agents)?;
+    let mut answers = Answers {
+        estimate: node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
+        idleness: node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?,
+        latest: (None, None),
+    };
+    // Let discovery match the nodes before the first message: latched topics would still
+    // arrive late, but volatile ones (rewards aside, none of the inputs) would not.
+    std::thread::sleep(hetpatrol_shell::HISTORY_SETTLE);
+    let (mut played, mut skipped) = (0, 0);
+    let mut send = |m: &Played| match players.get(&m.topic).map(|p| p.play(&m.cdr)) {
+        Some(Ok(())) => played += 1,
+        Some(Err(e)) => {
+            node.rejects()
+                .reject("mission_player", &m.topic, "undecodable", &e);
+            skipped += 1;
+        }
+        None => skipped += 1,
+    };
+    if lockstep {
+        let limit = Duration::from_secs(30);
+        let (states, after) = schedule(messages)?;
+        for state in &states {
+            for &j in &state.messages {
+                if stop.requested() {
+                    bail!("stopped");
+                }
+                send(&messages[j]);
+            }
+            send(&messages[state.tick]);
+            answers.wait(state.stamp, limit, stop)?;
+        }
+        for &j in &after {
+            send(&messages[j]);
+        }
+    } else {
+        let t0 = Instant::now();
+        let first = messages.first().map_or(0, |m| m.log_time);
+        for m in messages {
+            if stop.requested() {
+                bail!("stopped");
+            }
+            let due = Duration::from_nanos(m.log_time.saturating_sub(first)).div_f64(rate);
+            if let Some(wait) = due.checked_sub(t0.elapsed()) {
+                std::thread::sleep(wait);
+            }
+            send(m);
+        }
+        // The last estimate is due one period after the last input.
+        std::thread::sleep(Duration::from_secs(2));
+    }
+    tracing::info!(played, skipped, "replay played");
+    Ok((played, skipped))
+}
+
+/// One lockstep state of a recording: its tick, and the messages that belong to it.
+#[derive(Debug, PartialEq)]
+struct State {
+    /// Index of its tick.
+    tick: usize,
+    /// Its stamp.
+    stamp: Stamp,
+    /// Indices of its messages, in log order.
+    messages: Vec<usize>,
+}
+
+/// Sorts a lockstep recording into its states, and the messages after the last one.
+///
+/// The recorder's subscriptions are separate readers, so its log interleaves the world's
+/// states a little: a sample of one state may be logged after the next state's tick, a pose
+/// of the next state before this one's. Each message therefore goes to the state it belongs
+/// to: a water sample or snapshot to the first state whose tick counts its sequence; a pose,
+/// transform or claim to the last state stamped at or before it; anything else (the clock,
+/// the map, the truth) to the state whose tick follows it in the log.
+fn schedule(messages: &[Played]) -> Result<(Vec<State>, Vec<usize>)> {
+    let mut ticks = Vec::new();
+    for (i, m) in messages.iter().enumerate() {
+        if m.topic == topics::LOCKSTEP_TICK.name {
+            let t: LockstepTick = wire::decode(&m.cdr)
+                .map_err(|e| anyhow!("a recorded lockstep tick does not decode: {e}"))?;
+            ticks.push((i, cv::stamp_of(t.header.stamp), t));
+        }
+    }
+    ticks.sort_by_key(|(_, s, _)| *s);
+    let mut states: Vec<State> = ticks
+        .iter()
+        .map(|(i, s, _)| State {
+            tick: *i,
+            stamp: *s,
+            messages: Vec::new(),
+        })
+        .collect();
+    let mut after = Vec::new();
+    for (j, m) in messages.iter().enumerate() {
+        if m.topic == topics::LOCKSTEP_TICK.name {
+            continue;
+        }
+        let k = match due(m) {
+            Some(Due::Data(agent, seq)) => ticks.iter().position(|(_, _, t)| {
+                t.agent_ids
+                    .iter()
+                    .zip(&t.next_sequence)
+                    .any(|(a, &next)| *a == agent && seq < next)
+            }),
+            Some(Due::Stamped(s)) => {
+                Some(ticks.iter().rposition(|(_, ts, _)| *ts <= s).unwrap_or(0))
+            }
+            None => ticks.iter().position(|(i, _, _)| *i > j),
+        };
+        match k.and_then(|k| states.get_mut(k)) {
+            Some(state) => state.messages.push(j),
+            None => after.push(j),
+        }
+    }
+    Ok((states, after))
+}
+
+/// Which state a recorded message belongs to.
+enum Due {
+    /// A vehicle's data message: its agent and sequence, which the ticks count.
+    Data(String, u32),
+    /// A stamped message (poses, transforms, claims): its stamp.
+    Stamped(Stamp),
+}
+
+fn due(m: &Played) -> Option<Due> {
+    use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, GoalClaim, WaterSample};
+    use hetpatrol_msgs::tf2_msgs::TFMessage;
+    let name = m.topic.as_str();
+    if name.ends_with(topics::WATER_SAMPLE.name) {
+        let s: WaterSample = wire::decode(&m.cdr).ok()?;
+        Some(Due::Data(s.agent_id, s.sequence))
+    } else if name.ends_with(topics::SNAPSHOT.name) {
+        let s: DroneSnapshot = wire::decode(&m.cdr).ok()?;
+        Some(Due::Data(s.agent_id, s.sequence))
+    } else if name == topics::TF.name {
+        let tf: TFMessage = wire::decode(&m.cdr).ok()?;
+        tf.transforms
+            .iter()
+            .map(|t| cv::stamp_of(t.header.stamp))
+            .max()
+            .map(Due::Stamped)
+    } else if name == topics::FLEET_CLAIMS.name {
+        let c: GoalClaim = wire::decode(&m.cdr).ok()?;
+        Some(Due::Stamped(cv::stamp_of(c.header.stamp)))
+    } else {
+        None
+    }
+}
+
+/// `hetpatrol replay`.
+///
+/// # Errors
+/// As [`replay`], and outputs that cannot be written.
+pub fn run(a: ReplayArgs) -> Result<ExitCode> {
+    hetpatrol_shell::quiet_dds_logs();
+    let plan = LaunchPlan::load(a.params.as_deref(), &a.overrides)?;
+    let mut d = Discovery::from_env()?;
+    if let Some(id) = a.domain {
+        anyhow::ensure!(
+            id <= hetpatrol_shell::MAX_DOMAIN_ID,
+            "--domain {id} is not in 0..=232"
+        );
+        d.domain_id = id;
+    }
+    let messages = read(&a.recording)?;
+    let t0 = Instant::now();
+    let r = replay(&plan, &messages, d, a.rate, a.out.as_deref())?;
+    let wall = t0.elapsed().as_secs_f64();
+    tracing::info!(
+        played = r.played,
+        skipped = r.skipped,
+        "replayed {}",
+        a.recording.display()
+    );
+    let name = a.recording.file_name().map_or_else(
+        || a.recording.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    crate::launch::write_outputs(
+        &plan,
+        (&format!("replay of {name}"), &a.png, &a.csv),
+        Some(&r.estimator),
+        None,
+        &r.monitor,
+        wall,
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use hetpatrol_msgs::builtin_interfaces::Time;
+    use hetpatrol_msgs::geometry_msgs::TransformStamped;
+    use hetpatrol_msgs::hetpatrol_msgs::WaterSample;
+    use hetpatrol_msgs::std_msgs::Header;
+    use hetpatrol_msgs::tf2_msgs::TFMessage;
+
+    fn msg<T: Serialize>(topic: &str, m: &T) -> Played {
+        Played {
+            log_time: 0,
+            topic: topic.to_owned(),
+            cdr: wire::encode(m),
+        }
+    }
+
+    fn header(sec: i32) -> Header {
+        Header {
+            stamp: Time { sec, nanosec: 0 },
+            frame_id: "map".to_owned(),
+        }
+    }
+
+    fn tick(sec: i32, next: u32) -> Played {
+        msg(
+            topics::LOCKSTEP_TICK.name,
+            &LockstepTick {
+                header: header(sec),
+                agent_ids: vec!["asv_0".to_owned()],
+                next_sequence: vec![next],
+            },
+        )
+    }
+
+    fn sample(seq: u32) -> Played {
+        msg(
+            "/asv_0/water_sample",
+            &WaterSample {
+                agent_id: "asv_0".to_owned(),
+                sequence: seq,
+                ..WaterSample::default()
+            },
+        )
+    }
+
+    #[test]
+    fn each_message_goes_to_the_state_it_belongs_to() {
+        let tf = msg(
+            topics::TF.name,
+            &TFMessage {
+                transforms: vec![TransformStamped {
+                    header: header(10),
+                    ..TransformStamped::default()
+                }],
+            },
+        );
+        let log = vec![
+            msg(
+                topics::MAP_DATUM.name,
+                &hetpatrol_msgs::hetpatrol_msgs::MapDatum::default(),
+            ),
+            tick(0, 1),
+            tf,        // state 1's poses, logged before state 0's last sample
+            sample(0), // state 0's, logged after its tick
+            tick(10, 2),
+            sample(1), // state 1's, after its tick
+            msg(
+                topics::CLOCK.name,
+                &hetpatrol_msgs::rosgraph_msgs::Clock::default(),
+            ),
+            sample(2), // counted by no tick
+        ];
+        let (states, after) = schedule(&log).unwrap();
+        assert_eq!(
+            states,
+            vec![
+                State {
+                    tick: 1,
+                    stamp: Stamp::ZERO,
+                    messages: vec![0, 3]
+                },
+                State {
+                    tick: 4,
+                    stamp: Stamp::from_secs_f64(10.0),
+                    messages: vec![2, 5]
+                },
+            ]
+        );
+        assert_eq!(after, vec![6, 7]);
+    }
+}
