@@ -310,7 +310,7 @@ pub fn spawn_monitor(
 }
 
 /// Waits (up to `limit`) until the monitor has the metrics of the world's last state.
-fn await_final_metrics(
+pub(crate) fn await_final_metrics(
     seen: &Mutex<MonitorNode>,
     stamp: hetpatrol_protocol::Stamp,
     limit: Duration,

@@ -164,6 +164,12 @@ played!(
 /// A file that cannot be read or is not MCAP.
 pub fn read(path: &Path) -> Result<Vec<Played>> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    if !bytes.starts_with(mcap::MAGIC) {
+        bail!(
+            "{} is not an MCAP file (it does not start with the MCAP magic)",
+            path.display()
+        );
+    }
     let mut out = Vec::new();
     for m in mcap::MessageStream::new(&bytes)
         .with_context(|| format!("{} is not an MCAP file", path.display()))?
@@ -264,6 +270,10 @@ pub fn replay(
         let _ = rx.recv_timeout(Duration::from_secs(10));
     }
     let played = play(plan, messages, discovery, lockstep, rate, &stop);
+    if let Ok((_, _, Some(last))) = &played {
+        // The metrics of the last state follow its idleness map: the CSV must hold them.
+        crate::launch::await_final_metrics(&seen, *last, Duration::from_secs(5));
+    }
     stop.request();
     let (mut estimator, mut coordinator) = (None, None);
     for h in nodes {
@@ -279,7 +289,7 @@ pub fn replay(
     if let Some(r) = recorder {
         r.finish()?;
     }
-    let (played, skipped) = played?;
+    let (played, skipped, _) = played?;
     let monitor = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
     match (estimator, coordinator) {
         (Some(estimator), Some(coordinator)) => Ok(Replayed {
@@ -293,7 +303,8 @@ pub fn replay(
     }
 }
 
-/// The player's part: publishes the messages, ticks as barriers; (played, skipped).
+/// The player's part: publishes the messages, ticks as barriers; (played, skipped, the last
+/// lockstep state).
 fn play(
     plan: &LaunchPlan,
     messages: &[Played],
@@ -301,7 +312,7 @@ fn play(
     lockstep: bool,
     rate: f64,
     stop: &Shutdown,
-) -> Result<(usize, usize)> {
+) -> Result<(usize, usize, Option<Stamp>)> {
     let setup = NodeSetup::new(
         discovery,
         plan.file.clone(),
@@ -330,9 +341,11 @@ fn play(
         }
         None => skipped += 1,
     };
+    let mut last = None;
     if lockstep {
         let limit = Duration::from_secs(30);
         let (states, after) = schedule(messages)?;
+        last = states.last().map(|s| s.stamp);
         for state in &states {
             for &j in &state.messages {
                 if stop.requested() {
@@ -363,7 +376,7 @@ fn play(
         std::thread::sleep(Duration::from_secs(2));
     }
     tracing::info!(played, skipped, "replay played");
-    Ok((played, skipped))
+    Ok((played, skipped, last))
 }
 
 /// One lockstep state of a recording: its tick, and the messages that belong to it.

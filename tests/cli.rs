@@ -435,3 +435,68 @@ fn patrol_json_reports_every_pair_and_the_oracle_steers() {
         figure(&miopic, "greedy+random")
     );
 }
+
+/// `hetpatrol launch --record` then `hetpatrol replay` of the recording: the replay ends with
+/// the live run's final metrics, writes its PNG, its CSV and an MCAP of its own; a file that is
+/// not MCAP is a clear error (domains 211 and 212, loopback only).
+#[test]
+fn a_recorded_launch_replays_to_its_final_metrics() {
+    let dir = tmp_dir("replay");
+    let p = |f: &str| dir.join(f).display().to_string();
+    let live = hetpatrol(&[
+        "launch",
+        "--domain",
+        "211",
+        "--quiet",
+        "--events",
+        "15",
+        "--rtf",
+        "0",
+        "--estimator",
+        "miopic",
+        "--record",
+        &p("run.mcap"),
+        "--png",
+        &p("live.png"),
+        "--csv",
+        &p("live.csv"),
+    ]);
+    assert!(live.status.success(), "launch: {}", stderr(&live));
+    let replay = hetpatrol(&[
+        "replay",
+        &p("run.mcap"),
+        "--domain",
+        "212",
+        "-p",
+        "estimator:estimator:=miopic",
+        "--png",
+        &p("replay.png"),
+        "--csv",
+        &p("replay.csv"),
+        "--out",
+        &p("replay.mcap"),
+    ]);
+    assert!(replay.status.success(), "replay: {}", stderr(&replay));
+    let last_row = |f: &str| {
+        let text = std::fs::read_to_string(dir.join(f)).expect("a CSV");
+        text.lines().last().expect("rows").to_owned()
+    };
+    assert_eq!(last_row("replay.csv"), last_row("live.csv"));
+    assert!(last_row("live.csv").starts_with(|c: char| c.is_ascii_digit()));
+    assert!(
+        std::fs::metadata(dir.join("replay.png"))
+            .expect("a PNG")
+            .len()
+            > 0
+    );
+    let out = std::fs::read(dir.join("replay.mcap")).expect("an MCAP");
+    assert!(out.starts_with(b"\x89MCAP0\r\n"), "an MCAP file");
+    std::fs::write(dir.join("not.mcap"), "no").expect("written");
+    let bad = hetpatrol(&["replay", &p("not.mcap"), "--domain", "212"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        stderr(&bad).contains("is not an MCAP file"),
+        "{}",
+        stderr(&bad)
+    );
+}

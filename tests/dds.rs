@@ -1051,3 +1051,45 @@ fn a_replayed_recording_ends_as_the_live_run() {
         live.coordinator.idleness().total()
     );
 }
+
+/// The fleet's heartbeat: every node's status on `/diagnostics` once a second, which the
+/// monitor watches. A node that stops is reported lost within seconds
+/// (`hetpatrol_monitor::liveness::SILENT_AFTER_S` plus a status period), not at the end of its
+/// DDS lease.
+#[test]
+fn the_monitor_reports_a_silent_node_within_seconds() {
+    hetpatrol_shell::init_test_logging("warn");
+    let p = plan(&[], 10_004, 10);
+    let d = domain();
+    let monitor_stop = Shutdown::new();
+    let (seen, monitor) = hetpatrol::launch::spawn_monitor(&p, d, &monitor_stop, true).unwrap();
+    let estimator_stop = Shutdown::new();
+    let setup =
+        NodeSetup::new(d, p.file.clone(), "/", "estimator", estimator_stop.clone()).unwrap();
+    let estimator = spawn_node(setup).unwrap();
+    let known = |s: &str| seen.lock().unwrap().liveness.known().any(|n| n == s);
+    let lost = |s: &str| seen.lock().unwrap().liveness.lost().any(|n| n == s);
+    let t0 = Instant::now();
+    while !known("/estimator") && t0.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(known("/estimator"), "the estimator's status never came");
+    estimator_stop.request();
+    let _ = estimator.join();
+    let stopped = Instant::now();
+    while !lost("/estimator") && stopped.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let took = stopped.elapsed();
+    monitor_stop.request();
+    let _ = monitor.join();
+    assert!(
+        lost("/estimator"),
+        "the stopped estimator was never reported lost"
+    );
+    eprintln!("a stopped estimator was reported lost after {took:.1?}");
+    assert!(
+        took < Duration::from_secs(10),
+        "reported after {took:?}, not within seconds"
+    );
+}

@@ -9,6 +9,8 @@
 //!   truth, the trails, every vehicle's latest pose and goal, and a progress line about once
 //!   a second; [`csv`] turns the metrics into the run's CSV.
 //! * [`markers`] — the fleet for rviz2: a `MarkerArray` and a `nav_msgs/Path` per vehicle.
+//! * [`liveness`] — which nodes are alive, from their statuses on `/diagnostics`: a node
+//!   silent for three seconds is reported lost.
 //!
 //! | direction | topic | what |
 //! |---|---|---|
@@ -16,6 +18,7 @@
 //! | in | `/importance_estimate`, `/idleness/asv`, `/idleness/total`, `/world/ground_truth` | the latest maps |
 //! | in | `/tf` | every vehicle's pose: the trails |
 //! | in | `/<vehicle>/goal` | each planner's goal |
+//! | in | `/diagnostics` | every node's status: their liveness |
 //! | out | `/fleet/markers` | `visualization_msgs/MarkerArray`, about once a second and at the end |
 //! | out | `/<vehicle>/path` | `nav_msgs/Path`, the same |
 //!
@@ -31,6 +34,7 @@
 #![warn(missing_docs)]
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
+pub mod liveness;
 pub mod markers;
 #[cfg(feature = "ros")]
 pub mod ros;
@@ -103,6 +107,8 @@ pub enum MonitorInput<'a> {
     Poses(&'a [VehiclePose]),
     /// A planner's goal, in `map`.
     Goal(AgentId, hetpatrol_grid::Enu),
+    /// A node's status came (its fully qualified name).
+    Status(&'a str),
     /// The wall clock, seconds since start.
     Wall(f64),
 }
@@ -126,6 +132,10 @@ pub struct MonitorNode {
     pub poses: BTreeMap<AgentId, VehiclePose>,
     /// Each vehicle's latest goal, in `map`.
     pub goals: BTreeMap<AgentId, hetpatrol_grid::Enu>,
+    /// Which nodes are alive.
+    pub liveness: liveness::Liveness,
+    /// Liveness changes not yet taken ([`MonitorNode::take_changes`]).
+    changes: Vec<liveness::Change>,
     wall: f64,
     last_print: f64,
 }
@@ -157,9 +167,18 @@ impl MonitorNode {
             MonitorInput::Goal(a, g) => {
                 self.goals.insert(a, g);
             }
-            MonitorInput::Wall(t) => self.wall = self.wall.max(t),
+            MonitorInput::Wall(t) => {
+                self.wall = self.wall.max(t);
+                self.liveness.check(self.wall, &mut self.changes);
+            }
+            MonitorInput::Status(node) => self.liveness.heard(node, self.wall, &mut self.changes),
         }
         None
+    }
+
+    /// The liveness changes since the last call.
+    pub fn take_changes(&mut self) -> Vec<liveness::Change> {
+        std::mem::take(&mut self.changes)
     }
 
     /// The latest metrics.

@@ -6,6 +6,7 @@
 //! | in | `/importance_estimate`, `/idleness/asv`, `/idleness/total`, `/world/ground_truth` | `std_msgs/Float32MultiArray` | map |
 //! | in | `/tf` | `tf2_msgs/TFMessage` | tf |
 //! | in | `/<vehicle>/goal` | `geometry_msgs/PoseStamped` | command |
+//! | in | `/diagnostics` | `diagnostic_msgs/DiagnosticArray`: every node's heartbeat ([`crate::liveness`]) | event |
 //! | out | `/fleet/markers` | `visualization_msgs/MarkerArray` ([`crate::markers`]) | map |
 //! | out | `/<vehicle>/path` | `nav_msgs/Path` | map |
 use std::collections::BTreeMap;
@@ -14,6 +15,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use hetpatrol_coordinator::MetricsReport;
+use hetpatrol_msgs::diagnostic_msgs::DiagnosticArray;
 use hetpatrol_msgs::geometry_msgs::PoseStamped;
 use hetpatrol_msgs::hetpatrol_msgs::FleetMetrics;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
@@ -24,6 +26,7 @@ use hetpatrol_shell::services;
 use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, WallClock};
 use hetpatrol_world::WorldParams;
 
+use crate::liveness::Change;
 use crate::markers::View;
 use crate::{MonitorInput, MonitorNode};
 
@@ -31,6 +34,7 @@ enum In {
     Metrics(FleetMetrics),
     Tf(TFMessage),
     Goal(AgentId, PoseStamped),
+    Statuses(DiagnosticArray),
 }
 
 /// The metrics message as the coordinator's report.
@@ -81,6 +85,7 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         paths.insert(a, node.publisher(&topics::PATH, Some(&id))?);
     }
     let markers = node.publisher(&topics::MARKERS, None)?;
+    let statuses = node.subscription(&topics::DIAGNOSTICS, None)?;
     let camera_side = world.influence_side;
     // The view for rviz2, from what the core holds.
     let draw = |core: &MonitorNode, stamp| {
@@ -131,6 +136,7 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         let a = *a;
         inputs.add(s, move |m| In::Goal(a, m));
     }
+    inputs.add(&statuses, In::Statuses);
     let clock = WallClock::new();
     let mut last_read = f64::NEG_INFINITY;
     let mut last_draw = f64::NEG_INFINITY;
@@ -150,6 +156,12 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
             Incoming::Msg(In::Tf(m)) => {
                 core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0))
             }
+            Incoming::Msg(In::Statuses(m)) => {
+                for s in &m.status {
+                    core.handle(MonitorInput::Status(&s.hardware_id));
+                }
+                None
+            }
             Incoming::Msg(In::Goal(a, m)) => match cv::goal_from_msg(&georef, a, &m) {
                 Ok(g) => core.handle(MonitorInput::Goal(a, georef.cell_to_enu(g.cell))),
                 Err(r) => {
@@ -165,6 +177,14 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         };
         if let Some(l) = line.filter(|_| !quiet) {
             println!("{l}");
+        }
+        for c in core.take_changes() {
+            match c {
+                Change::Lost(n, s) => {
+                    tracing::warn!(node = %name, "{n} is silent: no status for {s:.1} s")
+                }
+                Change::Back(n) => tracing::info!(node = %name, "{n} is back"),
+            }
         }
         if now - last_draw >= DRAW_PERIOD_S {
             last_draw = now;
