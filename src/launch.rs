@@ -109,6 +109,11 @@ pub struct LaunchArgs {
     /// No progress lines.
     #[arg(long)]
     pub quiet: bool,
+    /// Serve the running fleet as a web page at this address (default 127.0.0.1:8080, on
+    /// loopback): the estimate, the truth, the fleet with trails, the idleness maps and the
+    /// metric curves, updated every second.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = "127.0.0.1:8080")]
+    pub view: Option<std::net::SocketAddr>,
     /// Also record every topic to this MCAP file (CDR with ros2msg schemas, as
     /// `ros2 bag record -s mcap`).
     #[arg(long, value_name = "FILE.mcap")]
@@ -133,6 +138,8 @@ pub struct LaunchPlan {
     pub loaded: LoadedMap,
     /// The fleet.
     pub roster: Roster,
+    /// Where the live view listens (`--view`), if anywhere.
+    pub view: Option<std::net::SocketAddr>,
 }
 
 impl LaunchPlan {
@@ -158,6 +165,7 @@ impl LaunchPlan {
             params,
             loaded,
             roster,
+            view: None,
         })
     }
 
@@ -343,6 +351,10 @@ pub fn run_in_process(
     let rejects = Rejects::default();
     let start = Instant::now();
     let (seen, monitor) = spawn_monitor(plan, discovery, shutdown, quiet)?;
+    let view = plan
+        .view
+        .map(|addr| crate::view::Viewer::start(addr, plan, seen.clone(), shutdown.clone()))
+        .transpose()?;
     let mut handles = Vec::new();
     for (ns, name) in plan.nodes() {
         let mut setup = NodeSetup::new(discovery, plan.file.clone(), &ns, name, shutdown.clone())?;
@@ -392,6 +404,9 @@ pub fn run_in_process(
         Ok(Ok(())) => {}
         Ok(Err(e)) => tracing::warn!("the monitor stopped: {e}"),
         Err(_) => tracing::warn!("the monitor panicked"),
+    }
+    if let Some(v) = view {
+        v.join();
     }
     let seconds = start.elapsed().as_secs_f64();
     let monitor = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
@@ -445,7 +460,8 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
         bail!("--respawn-delay must be a number of seconds >= 0");
     }
     hetpatrol_shell::quiet_dds_logs();
-    let plan = LaunchPlan::of_args(&a)?;
+    let mut plan = LaunchPlan::of_args(&a)?;
+    plan.view = a.view;
     let disco = discovery(&a)?;
     let shutdown = Shutdown::on_ctrl_c();
     if let Some(name) = &a.node {
@@ -561,6 +577,10 @@ fn run_processes(
 ) -> Result<MonitorNode> {
     let exe = std::env::current_exe().context("finding the hetpatrol executable")?;
     let (seen, monitor) = spawn_monitor(plan, disco, shutdown, a.quiet)?;
+    let _view = plan
+        .view
+        .map(|addr| crate::view::Viewer::start(addr, plan, seen.clone(), shutdown.clone()))
+        .transpose()?;
     let mut children: Vec<ChildNode> = Vec::new();
     for (ns, name) in plan.nodes() {
         let child = start_child(a, &exe, &ns, name)?;
@@ -678,6 +698,34 @@ pub fn write_outputs(
     seen: &MonitorNode,
     wall: f64,
 ) -> Result<()> {
+    std::fs::write(csv, hetpatrol_monitor::csv(&seen.metrics))
+        .with_context(|| format!("writing {}", csv.display()))?;
+    render_state(plan, label, estimator, world, seen, png)?;
+    let last = seen.last();
+    let events = last.map_or(0, |m| m.event_index);
+    let sim_time = last.map_or(0.0, |m| m.sim_time_s);
+    println!(
+        "{events} events, sim time {sim_time:.1} s in {wall:.1} s wall ({:.0} events/s); wrote {} and {}",
+        events as f64 / wall.max(1e-9),
+        png.display(),
+        csv.display()
+    );
+    Ok(())
+}
+
+/// Renders what `seen` (and, when they ran in this process, the world and the estimator)
+/// holds to the PNG `png`, titled by `label`.
+///
+/// # Errors
+/// A file that cannot be written.
+pub fn render_state(
+    plan: &LaunchPlan,
+    label: &str,
+    estimator: Option<&EstimatorNode>,
+    world: Option<&WorldNode>,
+    seen: &MonitorNode,
+    png: &Path,
+) -> Result<()> {
     let map = &plan.loaded.map;
     let n = map.rows() * map.cols();
     let zeros = vec![0.0f32; n];
@@ -686,8 +734,6 @@ pub fn write_outputs(
         .iter()
         .map(|&w| f32::from(u8::from(w)))
         .collect();
-    std::fs::write(csv, hetpatrol_monitor::csv(&seen.metrics))
-        .with_context(|| format!("writing {}", csv.display()))?;
     let asv_trails = seen.trails.of_kind(AgentKind::Asv);
     let drone_trails = seen.trails.of_kind(AgentKind::Drone);
     // In one process the estimator's own inputs are at hand; across processes the monitor
@@ -737,14 +783,7 @@ pub fn write_outputs(
         camera_side: plan.params.world.influence_side,
         estimate: seen.estimate.as_deref(),
     };
-    render_png(&scene, png)?;
-    println!(
-        "{events} events, sim time {sim_time:.1} s in {wall:.1} s wall ({:.0} events/s); wrote {} and {}",
-        events as f64 / wall.max(1e-9),
-        png.display(),
-        csv.display()
-    );
-    Ok(())
+    render_png(&scene, png)
 }
 
 #[cfg(test)]

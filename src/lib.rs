@@ -23,3 +23,4 @@ pub mod launch;
 pub mod patrol;
 pub mod record;
 pub mod replay;
+pub mod view;

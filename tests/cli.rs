@@ -500,3 +500,91 @@ fn a_recorded_launch_replays_to_its_final_metrics() {
         stderr(&bad)
     );
 }
+
+/// One HTTP GET on loopback: the status line and the body.
+fn http_get(addr: &str, path: &str) -> Option<(String, Vec<u8>)> {
+    use std::io::{Read, Write};
+    let mut s = std::net::TcpStream::connect(addr).ok()?;
+    s.set_read_timeout(Some(std::time::Duration::from_secs(10)))
+        .ok()?;
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+    )
+    .ok()?;
+    let mut raw = Vec::new();
+    s.read_to_end(&mut raw).ok()?;
+    let split = raw.windows(4).position(|w| w == b"\r\n\r\n")?;
+    let head = String::from_utf8_lossy(&raw[..split]).into_owned();
+    let status = head.lines().next()?.to_owned();
+    Some((status, raw[split + 4..].to_vec()))
+}
+
+/// `hetpatrol launch --view`: while the fleet runs, the page, the metrics as JSON and the
+/// fleet's render as a PNG are served on loopback (domain 213, port 18731 of the test's own
+/// network namespace).
+#[test]
+fn the_live_view_serves_the_page_the_metrics_and_the_render() {
+    let dir = tmp_dir("view");
+    let p = |f: &str| dir.join(f).display().to_string();
+    let addr = "127.0.0.1:18731";
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
+        .args([
+            "launch",
+            "--domain",
+            "213",
+            "--quiet",
+            "--events",
+            "400",
+            "--rtf",
+            "0",
+            "--estimator",
+            "miopic",
+            "--png",
+            &p("live.png"),
+            "--csv",
+            &p("live.csv"),
+            "--view",
+            addr,
+        ])
+        .env("HETPATROL_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("run hetpatrol");
+    let t0 = std::time::Instant::now();
+    let mut metrics = None;
+    while t0.elapsed() < std::time::Duration::from_secs(60) {
+        if let Some((status, body)) = http_get(addr, "/metrics.json") {
+            let v: serde_json::Value = serde_json::from_slice(&body).expect("JSON");
+            if status.contains("200") && !v["rows"].as_array().expect("rows").is_empty() {
+                metrics = Some(v);
+                break;
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(200));
+    }
+    let frame = http_get(addr, "/frame.png");
+    let page = http_get(addr, "/");
+    let missing = http_get(addr, "/nope");
+    let _ = child.kill();
+    let _ = child.wait();
+    let metrics = metrics.expect("metrics while the fleet runs");
+    let row = &metrics["rows"][0];
+    for k in [
+        "sim_time_s",
+        "coverage",
+        "weighted_idleness",
+        "estimate_w_rmse",
+    ] {
+        assert!(row[k].is_number(), "{k} in {row}");
+    }
+    let (status, png) = frame.expect("the render");
+    assert!(status.contains("200"), "{status}");
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "a PNG");
+    let (status, html) = page.expect("the page");
+    assert!(status.contains("200"), "{status}");
+    let html = String::from_utf8(html).expect("text");
+    assert!(html.contains("/frame.png") && html.contains("/metrics.json"));
+    assert!(missing.expect("an answer").0.contains("404"));
+}
