@@ -6,8 +6,8 @@ NODE is a fully qualified node name the graph must show (`/estimator`, `/asv_0/a
   - every NODE is in get_node_names_and_namespaces();
   - get_topic_names_and_types() has /importance_estimate and /diagnostics with their types;
   - /estimator's parameter services: list, get, get types, describe; a set of the live
-    estimate_period_s is applied (and read back), a set of the read-only `estimator` and of an
-    undeclared name are refused with a reason;
+    estimate_period_s is applied (read back, and announced on /parameter_events), a set of the
+    read-only `estimator` and of an undeclared name are refused with a reason;
   - a NaN water sample sent as asv_0 shows on /diagnostics as a WARN of the estimator with the
     refusal counted under its topic and reason;
   - the estimator's warning of the refused set comes back on /rosout;
@@ -28,7 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Path
 from visualization_msgs.msg import Marker, MarkerArray
 from hetpatrol_msgs.msg import WaterSample
-from rcl_interfaces.msg import Log, ParameterType
+from rcl_interfaces.msg import Log, ParameterEvent, ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -104,6 +104,8 @@ def main():
     node.create_subscription(Path, "/asv_0/path", lambda m: drawn.update(path=m), latched)
 
     # Parameters.
+    events = []
+    node.create_subscription(ParameterEvent, "/parameter_events", events.append, 1000)
     client = AsyncParameterClient(node, "/estimator")
     spin_until(lambda: client.services_are_ready(), "/estimator's parameter services")
     listed = wait(client.list_parameters(), "list_parameters").result.names
@@ -143,6 +145,15 @@ def main():
     back = wait(client.get_parameters(["estimate_period_s", "estimator"]), "get_parameters").values
     if abs(back[0].double_value - want_period) > 1e-12 or back[1].string_value != "miopic":
         fail(f"read back {back[0].double_value} and {back[1].string_value!r}")
+
+    def announced():
+        return any(e.node == "/estimator" and any(
+            p.name == "estimate_period_s" and abs(p.value.double_value - want_period) < 1e-12
+            for p in e.changed_parameters) for e in events)
+
+    spin_until(announced, "the set of estimate_period_s on /parameter_events")
+    if any(p.name == "estimator" for e in events for p in e.changed_parameters):
+        fail("a refused set was announced on /parameter_events")
 
     # Diagnostics: a refused sample shows as a WARN with its counter.
     pub = node.create_publisher(

@@ -241,6 +241,11 @@ impl RosNode {
         self.lockstep
     }
 
+    /// The `/parameter_events` topic of the node's context.
+    pub(crate) fn parameter_events_topic(&self) -> rustdds::Topic {
+        self.context.get_parameter_events_topic()
+    }
+
     /// The node's time mode, as its diagnostics name it.
     pub fn lockstep_mode(&self) -> &'static str {
         match (self.lockstep, self.sim_time) {

@@ -10,7 +10,8 @@ handles everything else: a set request reaches the node's state in order with it
 
 The services are `<node>/list_parameters`, `get_parameters`, `get_parameter_types`,
 `describe_parameters`, `set_parameters` and `set_parameters_atomically`, as rclcpp names them,
-so `ros2 param`, rqt and rclpy's parameter client work unchanged.
+so `ros2 param`, rqt and rclpy's parameter client work unchanged; an applied set is announced
+on `/parameter_events`.
 */
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -63,6 +64,8 @@ pub struct Services<I> {
     set_atomically: Server<rcl::SetParametersRequest, rcl::SetParametersAtomicallyResponse>,
     health: Health,
     diagnostics: Out<DiagnosticArray>,
+    events: ros2_client::Publisher<raw::ParameterEvent>,
+    fqn: String,
     next_report: Instant,
     node: String,
     rejects: Rejects,
@@ -108,6 +111,11 @@ impl RosNode {
         let set = server!("set_parameters", "SetParameters");
         let set_atomically = server!("set_parameters_atomically", "SetParametersAtomically");
         let diagnostics = self.publisher(&topics::DIAGNOSTICS, None)?;
+        let events_topic = self.parameter_events_topic();
+        let events = self
+            .inner()
+            .create_publisher(&events_topic, None)
+            .map_err(|e| Error::dds("publisher on /parameter_events", e))?;
         Ok(Services {
             table,
             apply: Box::new(apply),
@@ -119,6 +127,8 @@ impl RosNode {
             set_atomically,
             health: Health::new(&fqn, self.lockstep_mode(), self.traffic().clone()),
             diagnostics,
+            events,
+            fqn: fqn.clone(),
             next_report: Instant::now() + DIAGNOSTICS_PERIOD,
             node: self.name().to_owned(),
             rejects: self.rejects().clone(),
@@ -248,6 +258,7 @@ impl<I> Services<I> {
                 Ok(input) => {
                     out.push(input);
                     self.table.commit(tree);
+                    self.announce(changes);
                     Ok(())
                 }
                 Err(why) => Err(why),
@@ -271,6 +282,31 @@ impl<I> Services<I> {
                     reason,
                 }
             }
+        }
+    }
+
+    /// Tells `/parameter_events` (rqt, `ros2 param` watchers) what changed, with the values
+    /// the table now holds.
+    fn announce(&self, changes: &[(String, ParameterValue)]) {
+        let changed = changes
+            .iter()
+            .filter_map(|(name, _)| {
+                self.table.get(name).map(|e| raw::Parameter {
+                    name: name.clone(),
+                    value: e.value.clone().into(),
+                })
+            })
+            .collect();
+        let event = raw::ParameterEvent {
+            stamp: ros2_client::builtin_interfaces::Time::now(),
+            node: self.fqn.clone(),
+            new_parameters: Vec::new(),
+            changed_parameters: changed,
+            deleted_parameters: Vec::new(),
+        };
+        if let Err(e) = self.events.publish(event) {
+            self.rejects
+                .reject(&self.node, "/parameter_events", "publish_failed", &e);
         }
     }
 
