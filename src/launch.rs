@@ -273,6 +273,20 @@ pub fn spawn_node(setup: NodeSetup) -> Result<NodeThread<Finished>> {
         .with_context(|| format!("starting {what}"))
 }
 
+/// [`spawn_node`] for a hub (world, estimator, coordinator): returns once its participant
+/// exists, so that it gets one of the low participant slots every participant announces
+/// itself to (see [`NodeSetup::node`]).
+///
+/// # Errors
+/// When the thread cannot be started.
+pub fn spawn_hub(mut setup: NodeSetup) -> Result<NodeThread<Finished>> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    setup.ready = Some(tx);
+    let h = spawn_node(setup)?;
+    let _ = rx.recv_timeout(Duration::from_secs(10));
+    Ok(h)
+}
+
 /// Runs one node on this thread.
 ///
 /// # Errors
@@ -360,15 +374,12 @@ pub fn run_in_process(
         let mut setup = NodeSetup::new(discovery, plan.file.clone(), &ns, name, shutdown.clone())?;
         setup.rejects = rejects.clone();
         // Hubs get the low participant slots every participant announces itself to.
-        let hub = ns == "/";
-        let (tx, rx) = std::sync::mpsc::channel();
-        if hub {
-            setup.ready = Some(tx);
-        }
-        handles.push((format!("{ns} {name}"), spawn_node(setup)?));
-        if hub {
-            let _ = rx.recv_timeout(Duration::from_secs(10));
-        }
+        let h = if ns == "/" {
+            spawn_hub(setup)?
+        } else {
+            spawn_node(setup)?
+        };
+        handles.push((format!("{ns} {name}"), h));
     }
     // The world is the first; its end is the fleet's.
     let mut handles = handles.into_iter();
@@ -426,9 +437,14 @@ pub fn run_in_process(
     }
 }
 
-fn discovery(a: &LaunchArgs) -> Result<Discovery> {
+/// The discovery of the environment (`ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`), with
+/// the domain a `--domain` gives instead.
+///
+/// # Errors
+/// A bad environment, a domain id out of range.
+pub fn discovery(domain: Option<u16>) -> Result<Discovery> {
     let mut d = Discovery::from_env()?;
-    if let Some(id) = a.domain {
+    if let Some(id) = domain {
         if id > hetpatrol_shell::MAX_DOMAIN_ID {
             bail!("--domain {id} is not in 0..=232");
         }
@@ -462,7 +478,7 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
     hetpatrol_shell::quiet_dds_logs();
     let mut plan = LaunchPlan::of_args(&a)?;
     plan.view = a.view;
-    let disco = discovery(&a)?;
+    let disco = discovery(a.domain)?;
     let shutdown = Shutdown::on_ctrl_c();
     if let Some(name) = &a.node {
         stop_on_stdin_close(shutdown.clone());

@@ -15,21 +15,61 @@ use hetpatrol_params::ParamsFile;
 use hetpatrol_recorder::Counts;
 use hetpatrol_shell::{Discovery, NodeSetup, Shutdown};
 
-/// `hetpatrol record`.
+/// The fleet a command records or replays, and where it runs: what `record` and `replay`
+/// both take.
 #[derive(Args, Debug)]
-pub struct RecordArgs {
-    /// The MCAP file to write.
-    pub out: PathBuf,
-    /// ROS 2 params file of the fleet to record (default: the shipped one); it names the
-    /// vehicles whose topics are recorded.
+pub struct FleetArgs {
+    /// ROS 2 params file of the fleet (default: the shipped one): its map and its vehicles,
+    /// whose topics are recorded or played.
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Parameter override `node:name:=value`; repeatable.
+    /// Parameter override `node:name:=value`; repeatable (for a replay, those of the
+    /// recorded launch).
     #[arg(short = 'p', long = "param", value_name = "NODE:NAME:=VALUE")]
     pub overrides: Vec<String>,
     /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
     #[arg(long)]
     pub domain: Option<u16>,
+}
+
+impl FleetArgs {
+    /// The params file with the overrides applied.
+    ///
+    /// # Errors
+    /// An unreadable file, a bad override.
+    pub fn file(&self) -> Result<ParamsFile> {
+        let mut params = ParamsFile::load_or_shipped(self.params.as_deref())?;
+        for o in &self.overrides {
+            params.apply_override(o)?;
+        }
+        Ok(params)
+    }
+
+    /// The fleet's plan, checked as a launch checks it.
+    ///
+    /// # Errors
+    /// As [`LaunchPlan::load`].
+    pub fn plan(&self) -> Result<crate::launch::LaunchPlan> {
+        crate::launch::LaunchPlan::load(self.params.as_deref(), &self.overrides)
+    }
+
+    /// Its discovery ([`crate::launch::discovery`]).
+    ///
+    /// # Errors
+    /// A bad environment, a domain out of range.
+    pub fn discovery(&self) -> Result<Discovery> {
+        crate::launch::discovery(self.domain)
+    }
+}
+
+/// `hetpatrol record`.
+#[derive(Args, Debug)]
+pub struct RecordArgs {
+    /// The MCAP file to write.
+    pub out: PathBuf,
+    /// The fleet and its domain.
+    #[command(flatten)]
+    pub fleet: FleetArgs,
     /// Stop after this many wall seconds (default: at Ctrl-C).
     #[arg(long, value_name = "SECONDS")]
     pub duration: Option<f64>,
@@ -99,25 +139,14 @@ impl Recorder {
 /// Bad arguments, a recorder that cannot start or write.
 pub fn run(a: RecordArgs) -> Result<ExitCode> {
     hetpatrol_shell::quiet_dds_logs();
-    let mut params = ParamsFile::load_or_shipped(a.params.as_deref())?;
-    for o in &a.overrides {
-        params.apply_override(o)?;
-    }
-    let mut d = Discovery::from_env()?;
-    if let Some(id) = a.domain {
-        anyhow::ensure!(
-            id <= hetpatrol_shell::MAX_DOMAIN_ID,
-            "--domain {id} is not in 0..=232"
-        );
-        d.domain_id = id;
-    }
+    let params = a.fleet.file()?;
+    let d = a.fleet.discovery()?;
     let duration = match a.duration {
         Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
         Some(s) => anyhow::bail!("--duration must be a number of seconds > 0, not {s}"),
         None => None,
     };
-    let mut setup = NodeSetup::new(d, params, "/", "fleet_recorder", Shutdown::on_ctrl_c())?;
-    setup.ready = None;
+    let setup = NodeSetup::new(d, params, "/", "fleet_recorder", Shutdown::on_ctrl_c())?;
     hetpatrol_recorder::ros::run(&setup, &a.out, duration)
         .with_context(|| format!("recording {}", a.out.display()))?;
     Ok(ExitCode::SUCCESS)

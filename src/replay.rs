@@ -27,15 +27,15 @@ use hetpatrol_coordinator::CoordinatorNode;
 use hetpatrol_estimator::EstimatorNode;
 use hetpatrol_monitor::MonitorNode;
 use hetpatrol_msgs::hetpatrol_msgs::LockstepTick;
-use hetpatrol_msgs::topics::{self, Scope, Topic};
+use hetpatrol_msgs::topics::{self, Topic};
 use hetpatrol_msgs::RosType;
-use hetpatrol_protocol::{AgentId, Stamp};
+use hetpatrol_protocol::Stamp;
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::{wire, Discovery, NodeSetup, Out, RosNode, Shutdown};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::launch::{spawn_monitor, spawn_node, Finished, LaunchPlan};
+use crate::launch::{spawn_hub, spawn_monitor, Finished, LaunchPlan};
 
 /// `hetpatrol replay`.
 #[derive(Args, Debug)]
@@ -43,15 +43,9 @@ pub struct ReplayArgs {
     /// The recording (`hetpatrol launch --record`, `hetpatrol record`, or any MCAP of the
     /// suite's topics in CDR).
     pub recording: PathBuf,
-    /// ROS 2 params file of the recorded fleet (default: the shipped one).
-    #[arg(long)]
-    pub params: Option<PathBuf>,
-    /// Parameter override `node:name:=value`; repeatable (give those of the recorded launch).
-    #[arg(short = 'p', long = "param", value_name = "NODE:NAME:=VALUE")]
-    pub overrides: Vec<String>,
-    /// DDS domain id (default: ROS_DOMAIN_ID, else 0).
-    #[arg(long)]
-    pub domain: Option<u16>,
+    /// The fleet and its domain.
+    #[command(flatten)]
+    pub fleet: crate::record::FleetArgs,
     /// Playing speed of a recording without lockstep: recorded seconds per wall second.
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
@@ -112,15 +106,10 @@ fn player<T: RosType + Serialize + DeserializeOwned + std::fmt::Debug + 'static>
     node: &mut RosNode,
     players: &mut BTreeMap<String, Box<dyn Player>>,
     topic: &Topic<T>,
-    agents: &[AgentId],
+    agents: &[String],
 ) -> Result<(), hetpatrol_shell::Error> {
-    if topic.scope == Scope::Global {
-        let out = node.publisher(topic, None)?;
-        players.insert(out.topic().to_owned(), Box::new(Typed(out)));
-        return Ok(());
-    }
-    for a in agents {
-        let out = node.publisher(topic, Some(&a.to_string()))?;
+    for agent in topic.scope.instances(agents) {
+        let out = node.publisher(topic, agent)?;
         players.insert(out.topic().to_owned(), Box::new(Typed(out)));
     }
     Ok(())
@@ -132,7 +121,7 @@ macro_rules! played {
     ($($t:ident),+ $(,)?) => {
         fn players(
             node: &mut RosNode,
-            agents: &[AgentId],
+            agents: &[String],
         ) -> Result<BTreeMap<String, Box<dyn Player>>, hetpatrol_shell::Error> {
             let mut players = BTreeMap::new();
             $(player(node, &mut players, &topics::$t, agents)?;)+
@@ -263,11 +252,8 @@ pub fn replay(
     let (seen, monitor) = spawn_monitor(plan, discovery, &stop, true)?;
     let mut nodes = Vec::new();
     for name in ["estimator", "coordinator"] {
-        let mut setup = NodeSetup::new(discovery, plan.file.clone(), "/", name, stop.clone())?;
-        let (tx, rx) = std::sync::mpsc::channel();
-        setup.ready = Some(tx);
-        nodes.push(spawn_node(setup)?);
-        let _ = rx.recv_timeout(Duration::from_secs(10));
+        let setup = NodeSetup::new(discovery, plan.file.clone(), "/", name, stop.clone())?;
+        nodes.push(spawn_hub(setup)?);
     }
     let played = play(plan, messages, discovery, lockstep, rate, &stop);
     if let Ok((_, _, Some(last))) = &played {
@@ -321,7 +307,7 @@ fn play(
         stop.clone(),
     )?;
     let mut node = setup.node()?;
-    let agents: Vec<AgentId> = plan.roster.agents().collect();
+    let agents: Vec<String> = plan.roster.agents().map(|a| a.to_string()).collect();
     let players = players(&mut node, &agents)?;
     let mut answers = Answers {
         estimate: node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
@@ -480,15 +466,8 @@ fn due(m: &Played) -> Option<Due> {
 /// As [`replay`], and outputs that cannot be written.
 pub fn run(a: ReplayArgs) -> Result<ExitCode> {
     hetpatrol_shell::quiet_dds_logs();
-    let plan = LaunchPlan::load(a.params.as_deref(), &a.overrides)?;
-    let mut d = Discovery::from_env()?;
-    if let Some(id) = a.domain {
-        anyhow::ensure!(
-            id <= hetpatrol_shell::MAX_DOMAIN_ID,
-            "--domain {id} is not in 0..=232"
-        );
-        d.domain_id = id;
-    }
+    let plan = a.fleet.plan()?;
+    let d = a.fleet.discovery()?;
     let messages = read(&a.recording)?;
     let t0 = Instant::now();
     let r = replay(&plan, &messages, d, a.rate, a.out.as_deref())?;

@@ -140,13 +140,14 @@ fn answer(
             ("200 OK", "application/json", metrics_json(&m).into_bytes())
         }
         "/frame.png" => {
-            let m = lock(seen);
-            let n = m.metrics.len();
+            let n = lock(seen).metrics.len();
             let fresh = cache.as_ref().is_some_and(|(k, _)| *k == n);
             if !fresh {
+                // A copy to render from: the monitor node goes on taking messages meanwhile.
+                let m = lock(seen).clone();
                 let png = dir.join("frame.png");
                 crate::launch::render_state(plan, "live (DDS)", None, None, &m, &png)?;
-                *cache = Some((n, std::fs::read(&png)?));
+                *cache = Some((m.metrics.len(), std::fs::read(&png)?));
             }
             let bytes = cache.as_ref().map(|(_, b)| b.clone()).unwrap_or_default();
             ("200 OK", "image/png", bytes)

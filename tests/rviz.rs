@@ -6,7 +6,7 @@
 // A failed unwrap is the test's failure report.
 #![allow(clippy::unwrap_used)]
 
-use hetpatrol_msgs::topics::{self, Durability, Reliability, Scope, TopicSpec};
+use hetpatrol_msgs::topics::{self, Durability, Reliability, TopicSpec};
 use hetpatrol_params::ParamsFile;
 use serde_yaml::Value;
 
@@ -26,16 +26,11 @@ fn display_type(class: &str) -> Option<&'static str> {
 
 /// The topic of the default fleet that `name` is, if any.
 fn find(name: &str, agents: &[String]) -> Option<TopicSpec> {
-    topics::ALL.iter().copied().find(|t| match t.scope {
-        Scope::Global => t.name == name,
-        _ => agents.iter().any(|a| {
-            let scoped = match t.scope {
-                Scope::Asv => a.starts_with(topics::ASV_PREFIX),
-                Scope::Drone => a.starts_with(topics::DRONE_PREFIX),
-                _ => true,
-            };
-            scoped && format!("/{a}/{}", t.name) == name
-        }),
+    topics::ALL.iter().copied().find(|t| {
+        t.scope.instances(agents).iter().any(|a| match a {
+            None => t.name == name,
+            Some(a) => format!("/{a}/{}", t.name) == name,
+        })
     })
 }
 

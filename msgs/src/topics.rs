@@ -145,6 +145,29 @@ pub enum Scope {
     Vehicle,
 }
 
+impl Scope {
+    /// The namespaces a topic of this scope has in a fleet of `agent_ids`: `[None]` for a
+    /// global topic, else each agent of the scope (ASV ids for [`Scope::Asv`], drone ids for
+    /// [`Scope::Drone`], all for [`Scope::Vehicle`]), in the order given.
+    pub fn instances(self, agent_ids: &[String]) -> Vec<Option<&str>> {
+        let of_scope = |a: &str| match self {
+            Scope::Global => false,
+            Scope::Vehicle => true,
+            Scope::Asv => a.starts_with(ASV_PREFIX),
+            Scope::Drone => a.starts_with(DRONE_PREFIX),
+        };
+        if self == Scope::Global {
+            return vec![None];
+        }
+        agent_ids
+            .iter()
+            .map(String::as_str)
+            .filter(|a| of_scope(a))
+            .map(Some)
+            .collect()
+    }
+}
+
 /// Which QoS preset a topic uses (the node shells turn these into DDS QoS). The module docs
 /// have the table; [`QosClass::reliability`], [`QosClass::durability`] and [`QosClass::depth`]
 /// say the same in code.
@@ -918,6 +941,15 @@ mod tests {
             }
             assert!(readme.contains(&line), "README.md lacks the row {line}");
         }
+    }
+
+    #[test]
+    fn a_scope_has_a_namespace_per_vehicle_of_its_kind() {
+        let ids: Vec<String> = ["asv_0", "asv_1", "drone_0"].map(str::to_owned).to_vec();
+        assert_eq!(Scope::Global.instances(&ids), [None]);
+        assert_eq!(Scope::Asv.instances(&ids), [Some("asv_0"), Some("asv_1")]);
+        assert_eq!(Scope::Drone.instances(&ids), [Some("drone_0")]);
+        assert_eq!(Scope::Vehicle.instances(&ids).len(), 3);
     }
 
     #[test]

@@ -57,19 +57,14 @@ fn diagnostic_msgs_match_upstream_with_levels() {
         ..DiagnosticStatus::default()
     };
     let def = assert_matches_msg(&full, &status);
-    let levels: Vec<(String, String)> = def
-        .constants
-        .iter()
-        .map(|c| (c.name.clone(), c.value.clone()))
-        .collect();
     let ours = [
         ("OK", DiagnosticStatus::OK),
         ("WARN", DiagnosticStatus::WARN),
         ("ERROR", DiagnosticStatus::ERROR),
         ("STALE", DiagnosticStatus::STALE),
     ]
-    .map(|(n, v)| (n.to_owned(), v.to_string()));
-    assert_eq!(levels, ours);
+    .map(|(n, v)| (n.to_owned(), i64::from(v)));
+    assert_eq!(constants(&def), ours);
     let array = DiagnosticArray {
         status: vec![full],
         ..DiagnosticArray::default()
@@ -110,11 +105,6 @@ fn visualization_msgs_and_paths_match_upstream() {
         ..Marker::default()
     };
     let def = assert_matches_msg(&marker, MARKER);
-    let constants: Vec<(String, String)> = def
-        .constants
-        .iter()
-        .map(|c| (c.name.clone(), c.value.clone()))
-        .collect();
     let ours = [
         ("ARROW", Marker::ARROW),
         ("CUBE", Marker::CUBE),
@@ -134,8 +124,8 @@ fn visualization_msgs_and_paths_match_upstream() {
         ("DELETE", Marker::DELETE),
         ("DELETEALL", Marker::DELETEALL),
     ]
-    .map(|(n, v)| (n.to_owned(), v.to_string()));
-    assert_eq!(constants, ours);
+    .map(|(n, v)| (n.to_owned(), i64::from(v)));
+    assert_eq!(constants(&def), ours);
     let array = MarkerArray {
         markers: vec![marker],
     };

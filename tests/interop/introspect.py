@@ -18,7 +18,6 @@ ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST so nothing leaves the machine.
 """
 
 import json
-import math
 import os
 import sys
 import time
@@ -27,11 +26,10 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Path
 from visualization_msgs.msg import Marker, MarkerArray
-from hetpatrol_msgs.msg import WaterSample
 from rcl_interfaces.msg import Log, ParameterEvent, ParameterType
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from probe_common import NanSamples, latched
 
 
 def fail(why):
@@ -88,20 +86,14 @@ def main():
     # Subscriptions first, so nothing of what follows is missed.
     logs = []
     node.create_subscription(
-        Log, "/rosout", lambda m: logs.append((m.name, m.level, m.msg)),
-        QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                   history=HistoryPolicy.KEEP_LAST, depth=1000))
+        Log, "/rosout", lambda m: logs.append((m.name, m.level, m.msg)), latched(1000))
     statuses = []
     node.create_subscription(
         DiagnosticArray, "/diagnostics", lambda m: statuses.extend(m.status), 100)
-    latched = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                         history=HistoryPolicy.KEEP_LAST, depth=1)
     drawn = {}
     node.create_subscription(MarkerArray, "/fleet/markers",
-                             lambda m: drawn.update(markers=m.markers), latched)
-    node.create_subscription(Path, "/asv_0/path", lambda m: drawn.update(path=m), latched)
+                             lambda m: drawn.update(markers=m.markers), latched(1))
+    node.create_subscription(Path, "/asv_0/path", lambda m: drawn.update(path=m), latched(1))
 
     # Parameters.
     events = []
@@ -156,30 +148,12 @@ def main():
         fail("a refused set was announced on /parameter_events")
 
     # Diagnostics: a refused sample shows as a WARN with its counter.
-    pub = node.create_publisher(
-        WaterSample, "/asv_0/water_sample",
-        QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                   durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                   history=HistoryPolicy.KEEP_LAST, depth=1000))
+    bad = NanSamples(node, 2_000_000)
     counter = "refused /asv_0/water_sample non_finite"
     warned = {}
-    next_pub = 0.0
-    seq = 0
 
     def estimator_warns():
-        nonlocal next_pub, seq
-        if time.monotonic() >= next_pub:
-            s = WaterSample()
-            s.header.frame_id = "map"
-            s.header.stamp = node.get_clock().now().to_msg()
-            s.agent_id = "asv_0"
-            s.latitude = math.nan
-            s.longitude = math.nan
-            s.value = math.nan
-            s.sequence = 2_000_000 + seq
-            seq += 1
-            pub.publish(s)
-            next_pub = time.monotonic() + 0.5
+        bad.tick()
         for st in statuses:
             values = {kv.key: kv.value for kv in st.values}
             if st.hardware_id == "/estimator" and st.level == DiagnosticStatus.WARN \
@@ -190,8 +164,8 @@ def main():
 
     spin_until(estimator_warns, f"a WARN from /estimator with {counter!r} on /diagnostics")
     # The estimator's own refusals: at least one, never more than were sent.
-    if not 1 <= int(warned["values"][counter]) <= seq or warned["values"].get("mode") is None:
-        fail(f"diagnostics {warned} after {seq} bad samples")
+    if not 1 <= int(warned["values"][counter]) <= bad.sent or warned["values"].get("mode") is None:
+        fail(f"diagnostics {warned} after {bad.sent} bad samples")
     reporters = sorted({st.hardware_id for st in statuses})
     spin_until(lambda: any(n == "estimator" and lvl == Log.WARN and "refused a parameter set" in m
                            for n, lvl, m in logs),

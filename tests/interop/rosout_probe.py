@@ -9,15 +9,13 @@ a failure. Run it with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST so nothing leaves
 """
 
 import json
-import math
 import os
 import sys
 import time
 
 import rclpy
-from hetpatrol_msgs.msg import WaterSample
 from rcl_interfaces.msg import Log
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from probe_common import NanSamples, latched
 
 
 def fail(why):
@@ -31,9 +29,6 @@ def main():
     timeout = float(sys.argv[1])
     rclpy.init()
     node = rclpy.create_node("rosout_probe")
-    reliable = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                          durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                          history=HistoryPolicy.KEEP_LAST, depth=1000)
     heard = {}
     refusal = {}
 
@@ -43,24 +38,11 @@ def main():
             refusal.update(level=m.level, msg=m.msg, file=m.file, line=m.line,
                            function=m.function, stamp=m.stamp.sec + m.stamp.nanosec * 1e-9)
 
-    node.create_subscription(Log, "/rosout", on_log, reliable)
-    pub = node.create_publisher(WaterSample, "/asv_0/water_sample", reliable)
+    node.create_subscription(Log, "/rosout", on_log, latched(1000))
+    bad = NanSamples(node, 1_000_000)
     t0 = time.monotonic()
-    seq = 0
-    next_pub = 0.0
     while not refusal and time.monotonic() - t0 < timeout:
-        if time.monotonic() >= next_pub:
-            s = WaterSample()
-            s.header.frame_id = "map"
-            s.header.stamp = node.get_clock().now().to_msg()
-            s.agent_id = "asv_0"
-            s.latitude = math.nan
-            s.longitude = math.nan
-            s.value = math.nan
-            s.sequence = 1_000_000 + seq
-            seq += 1
-            pub.publish(s)
-            next_pub = time.monotonic() + 0.5
+        bad.tick()
         rclpy.spin_once(node, timeout_sec=0.1)
     if not refusal:
         fail(f"no refusal from the estimator on /rosout within {timeout} s; heard {heard}")

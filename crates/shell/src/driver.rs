@@ -56,13 +56,13 @@ impl<'a, I: 'a> Inputs<'a, I> {
     /// Adds a subscription, each message mapped by `f` (and counted for the diagnostics).
     pub fn add<T: DeserializeOwned + 'static>(&mut self, sub: &'a In<T>, f: impl Fn(T) -> I + 'a) {
         let topic = sub.topic().to_owned();
-        let traffic = sub.traffic().clone();
+        let taken = sub.counter().clone();
         self.streams.push(
             sub.inner()
                 .async_stream()
                 .map(move |r| match r {
                     Ok((m, _)) => {
-                        traffic.count(false, &topic);
+                        taken.bump();
                         Incoming::Msg(f(m))
                     }
                     Err(e) => Incoming::Undecodable {

@@ -54,8 +54,8 @@ pub use history::{Recovered, Recovery, HISTORY_SETTLE};
 pub use node::{ros_name, In, NodeSetup, Out, RosNode};
 pub use parameters::ParameterTable;
 pub use runtime::{
-    init_logging, init_test_logging, node_main, node_main_with, quiet_dds_logs, Rejects, Shutdown,
-    Traffic,
+    init_logging, init_test_logging, node_main, node_main_with, quiet_dds_logs, Counter, Rejects,
+    Shutdown, Traffic,
 };
 pub use services::{Notes, Services};
 pub use vehicle::{FleetTime, TimeMsg, VehicleIn, VehicleMsg, VehicleOut, VehicleUpdate};

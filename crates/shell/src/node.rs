@@ -15,7 +15,8 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::{
-    normalise_namespace, qos, resolve, Discovery, Error, Rejects, RosArgs, Shutdown, Traffic,
+    normalise_namespace, qos, resolve, Counter, Discovery, Error, Rejects, RosArgs, Shutdown,
+    Traffic,
 };
 
 /// Everything a node shell needs before it creates DDS entities.
@@ -304,10 +305,10 @@ impl RosNode {
             .map_err(|e| Error::dds(&format!("publisher on {full}"), e))?;
         Ok(Out {
             publisher,
+            sent: self.traffic.counter(true, &full),
             topic: full,
             node: self.name.clone(),
             rejects: self.rejects.clone(),
-            traffic: self.traffic.clone(),
         })
     }
 
@@ -343,8 +344,8 @@ impl RosNode {
             .map_err(|e| Error::dds(&format!("subscription to {full}"), e))?;
         Ok(In {
             subscription,
+            traffic: self.traffic.counter(false, &full),
             topic: full,
-            traffic: self.traffic.clone(),
         })
     }
 
@@ -407,7 +408,7 @@ pub struct Out<T: Serialize> {
     topic: String,
     node: String,
     rejects: Rejects,
-    traffic: Traffic,
+    sent: Counter,
 }
 
 impl<T: Serialize + std::fmt::Debug> Out<T> {
@@ -415,7 +416,7 @@ impl<T: Serialize + std::fmt::Debug> Out<T> {
     pub fn publish(&self, msg: T) -> bool {
         match self.publisher.publish(msg) {
             Ok(()) => {
-                self.traffic.count(true, &self.topic);
+                self.sent.bump();
                 true
             }
             Err(e) => {
@@ -436,7 +437,7 @@ impl<T: Serialize + std::fmt::Debug> Out<T> {
 pub struct In<T> {
     subscription: Subscription<T>,
     topic: String,
-    traffic: Traffic,
+    traffic: Counter,
 }
 
 impl<T: DeserializeOwned + 'static> In<T> {
@@ -450,8 +451,8 @@ impl<T: DeserializeOwned + 'static> In<T> {
         &self.subscription
     }
 
-    /// The node's message counters.
-    pub fn traffic(&self) -> &Traffic {
+    /// The counter of the messages taken in on this topic.
+    pub fn counter(&self) -> &Counter {
         &self.traffic
     }
 

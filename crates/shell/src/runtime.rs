@@ -3,7 +3,7 @@ Process-wide pieces: the shutdown signal, reject counters and logging.
 */
 use std::collections::BTreeMap;
 use std::fmt::Display;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// A shared stop flag. Every node loop polls it on its tick (every 50 ms) and then returns,
@@ -125,30 +125,48 @@ impl Rejects {
 
 /// Counters of the messages a node took in and sent out, per topic, for its diagnostics.
 /// Cheap to clone (shared).
+///
+/// Each endpoint takes its topic's [`Counter`] once, when it is made, so counting a message is
+/// one atomic increment: no lock and no allocation on the message path.
 #[derive(Clone, Debug, Default)]
-pub struct Traffic(Arc<Mutex<BTreeMap<(bool, String), u64>>>);
+pub struct Traffic(Arc<Mutex<BTreeMap<(bool, String), Counter>>>);
+
+/// The message count of one topic and direction of a node's [`Traffic`].
+#[derive(Clone, Debug, Default)]
+pub struct Counter(Arc<AtomicU64>);
+
+impl Counter {
+    /// Counts one message.
+    pub fn bump(&self) {
+        self.0.fetch_add(1, Ordering::Relaxed);
+    }
+}
 
 impl Traffic {
-    /// Counts one message on `topic`, sent (`outgoing`) or taken in.
-    pub fn count(&self, outgoing: bool, topic: &str) {
+    /// The counter of `topic`, sent (`outgoing`) or taken in; endpoints of one topic share it.
+    pub fn counter(&self, outgoing: bool, topic: &str) -> Counter {
         let mut m = match self.0.lock() {
             Ok(m) => m,
             Err(p) => p.into_inner(),
         };
-        match m.get_mut(&(outgoing, topic.to_owned())) {
-            Some(c) => *c += 1,
-            None => {
-                m.insert((outgoing, topic.to_owned()), 1);
-            }
-        }
+        m.entry((outgoing, topic.to_owned())).or_default().clone()
     }
 
-    /// `(outgoing, topic)` → messages so far.
+    /// Counts one message on `topic`, sent (`outgoing`) or taken in.
+    pub fn count(&self, outgoing: bool, topic: &str) {
+        self.counter(outgoing, topic).bump();
+    }
+
+    /// `(outgoing, topic)` → messages so far, for the topics that had any.
     pub fn counts(&self) -> BTreeMap<(bool, String), u64> {
-        match self.0.lock() {
-            Ok(m) => m.clone(),
-            Err(p) => p.into_inner().clone(),
-        }
+        let m = match self.0.lock() {
+            Ok(m) => m,
+            Err(p) => p.into_inner(),
+        };
+        m.iter()
+            .map(|(k, c)| (k.clone(), c.0.load(Ordering::Relaxed)))
+            .filter(|&(_, n)| n > 0)
+            .collect()
     }
 }
 

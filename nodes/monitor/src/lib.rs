@@ -114,7 +114,7 @@ pub enum MonitorInput<'a> {
 }
 
 /// The monitor's handler.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct MonitorNode {
     /// Every metrics report, in arrival order.
     pub metrics: Vec<MetricsReport>,

@@ -12,9 +12,8 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use hetpatrol_msgs::topics::{self, Scope, Topic, TopicSpec};
+use hetpatrol_msgs::topics::{self, Topic, TopicSpec};
 use hetpatrol_msgs::RosType;
-use hetpatrol_protocol::{AgentId, AgentKind};
 use hetpatrol_shell::ros2_client::qos::History;
 use hetpatrol_shell::{wall_stamp, wire, Error, In, NodeSetup, Rejects, RosNode};
 use hetpatrol_world::WorldParams;
@@ -73,24 +72,9 @@ fn tap<T: RosType + Serialize + DeserializeOwned + 'static>(
     node: &mut RosNode,
     taps: &mut Vec<Box<dyn Tap>>,
     topic: &Topic<T>,
-    agents: &[AgentId],
+    agents: &[String],
 ) -> Result<(), Error> {
-    let of_scope = |a: &AgentId| match topic.scope {
-        Scope::Global => false,
-        Scope::Vehicle => true,
-        Scope::Asv => a.kind == AgentKind::Asv,
-        Scope::Drone => a.kind == AgentKind::Drone,
-    };
-    let names: Vec<Option<String>> = if topic.scope == Scope::Global {
-        vec![None]
-    } else {
-        agents
-            .iter()
-            .filter(|a| of_scope(a))
-            .map(|a| Some(a.to_string()))
-            .collect()
-    };
-    for agent in names {
+    for agent in topic.scope.instances(agents) {
         // A deep reader history (not part of QoS matching): latched topics keep one message
         // on the writer, and a reader of depth one would lose all but the newest of those
         // that arrive between two polls.
@@ -100,7 +84,7 @@ fn tap<T: RosType + Serialize + DeserializeOwned + 'static>(
             },
         );
         taps.push(Box::new(Typed {
-            sub: node.subscription_with(topic, agent.as_deref(), qos)?,
+            sub: node.subscription_with(topic, agent, qos)?,
             type_name: T::type_name(),
         }));
     }
@@ -114,7 +98,7 @@ macro_rules! recorded {
         /// The topics the recorder subscribes to.
         pub const RECORDED: &[TopicSpec] = &[$(topics::$t.spec()),+];
 
-        fn subscribe_all(node: &mut RosNode, agents: &[AgentId]) -> Result<Vec<Box<dyn Tap>>, Error> {
+        fn subscribe_all(node: &mut RosNode, agents: &[String]) -> Result<Vec<Box<dyn Tap>>, Error> {
             let mut taps = Vec::new();
             $(tap(node, &mut taps, &topics::$t, agents)?;)+
             Ok(taps)
@@ -164,7 +148,7 @@ recorded!(
 pub fn run(setup: &NodeSetup, path: &Path, duration: Option<Duration>) -> Result<Counts, Error> {
     let world: WorldParams = setup.params.node("world_sim", "")?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
-    let agents: Vec<AgentId> = roster.agents().collect();
+    let agents: Vec<String> = roster.agents().map(|a| a.to_string()).collect();
     let fail = |e: RecordError| Error::Setup(format!("recording {}: {e}", path.display()));
     let mut rec = Recording::create(path).map_err(fail)?;
     let mut node = setup.node()?;
@@ -202,7 +186,8 @@ mod tests {
     #[test]
     fn records_every_topic_of_the_suite() {
         let names = |specs: &[TopicSpec]| {
-            let mut v: Vec<(&str, Scope)> = specs.iter().map(|s| (s.name, s.scope)).collect();
+            let mut v: Vec<(&str, topics::Scope)> =
+                specs.iter().map(|s| (s.name, s.scope)).collect();
             v.sort_by_key(|(n, _)| *n);
             v
         };
