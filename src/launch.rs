@@ -9,7 +9,11 @@
 //!
 //! Losing a node other than the world never stops the others: the launcher reports it, and
 //! with `--respawn` starts it again (a vehicle's planner rejoins; the estimator and the
-//! coordinator pick up the vehicles' latched history). The run ends with the world's.
+//! coordinator pick up the vehicles' latched history). The run ends with the world's end. A
+//! world that dies is restarted too in wall time (`--wall-time --respawn`), for what is left
+//! of the mission: its simulated vehicles start again from their start cells and count their
+//! samples from 0, which the estimator recognises as a restart. In sim time the world is the
+//! clock, and its death ends the run.
 //!
 //! Every participant is loopback-only unless `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` is set;
 //! the domain is `--domain`, else `ROS_DOMAIN_ID`, else 0.
@@ -33,6 +37,9 @@ use hetpatrol_shell::{Discovery, NodeSetup, Rejects, Shutdown};
 use hetpatrol_world::WorldNode;
 
 use hetpatrol_render::{render_png, Scene};
+
+use crate::delivery::Summary;
+use crate::lake::LakeHost;
 
 /// A duration on the command line: seconds, or with a unit (`90s`, `30m`, `6h`).
 pub fn parse_duration(s: &str) -> Result<f64, String> {
@@ -66,7 +73,8 @@ pub struct LaunchArgs {
     /// One process per node instead of one thread per node.
     #[arg(long)]
     pub processes: bool,
-    /// With --processes: start a node again when it dies (the world's end still ends the run).
+    /// With --processes: start a node again when it dies (the world too, in wall time; the
+    /// world's end still ends the run).
     #[arg(long)]
     pub respawn: bool,
     /// With --respawn: seconds to wait before starting a dead node again.
@@ -118,6 +126,27 @@ pub struct LaunchArgs {
     /// `ros2 bag record -s mcap`).
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    /// With --processes: run the world and every vehicle's node on a host of their own (a
+    /// private network namespace; needs root), joined to this one, the shore (estimator,
+    /// coordinator, monitor, recorder), by a radio link that --link can make faulty. At the
+    /// end, the world's published samples and snapshots are checked against the
+    /// estimator's, per vehicle.
+    #[arg(long)]
+    pub lake_host: bool,
+    /// With --lake-host: what the link does, `[SECONDS:]SPEC`, repeatable; seconds count from
+    /// the start. SPEC is comma-separated `loss=P`, `dup=P`, `reorder=P` (probabilities per
+    /// datagram), `down`, `up` or `clear`, e.g. `--link loss=0.3 --link 20:down --link 50:up`.
+    #[arg(long = "link", value_name = "[T:]SPEC", requires = "lake_host")]
+    pub link: Vec<String>,
+    /// With --lake-host: write the delivery account and the link's counters as JSON here.
+    #[arg(long, value_name = "FILE.json", requires = "lake_host")]
+    pub report: Option<PathBuf>,
+    /// Enter this network namespace first (what --lake-host gives its children).
+    #[arg(long, hide = true)]
+    pub netns: Option<PathBuf>,
+    /// Write the node's delivery summary here at its end (world_sim, estimator).
+    #[arg(long, hide = true)]
+    pub summary: Option<PathBuf>,
     /// Run only this node (what `--processes` starts): world_sim, asv, drone_camera,
     /// estimator or coordinator.
     #[arg(long, hide = true)]
@@ -469,6 +498,10 @@ fn stop_on_stdin_close(shutdown: Shutdown) {
 /// # Errors
 /// Bad parameters, the world failing, or outputs that cannot be written.
 pub fn run(a: LaunchArgs) -> Result<ExitCode> {
+    // Before any thread or socket, so that everything of this node is on its host.
+    if let Some(ns) = &a.netns {
+        hetpatrol_radio::enter(ns).context("--netns")?;
+    }
     if a.rtf.is_nan() || a.rtf < 0.0 {
         bail!("--rtf must be >= 0");
     }
@@ -483,10 +516,16 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
     if let Some(name) = &a.node {
         stop_on_stdin_close(shutdown.clone());
         let setup = NodeSetup::new(disco, plan.file.clone(), &a.ns, name, shutdown)?;
-        return match run_node(&setup) {
-            Ok(_) => Ok(ExitCode::SUCCESS),
-            Err(e) => Err(anyhow!(e).context(format!("node {} {name}", a.ns))),
-        };
+        let finished =
+            run_node(&setup).map_err(|e| anyhow!(e).context(format!("node {} {name}", a.ns)))?;
+        if let Some(p) = &a.summary {
+            match &finished {
+                Finished::World(w) => Summary::of_world(w).write(p)?,
+                Finished::Estimator(e) => Summary::of_estimator(e, &setup.rejects).write(p)?,
+                _ => {}
+            }
+        }
+        return Ok(ExitCode::SUCCESS);
     }
     tracing::info!(
         "launching {} ASVs + {} drones ({}) on domain {} ({:?} discovery), {} s of {} time{}",
@@ -507,6 +546,11 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
             format!(" at rtf {}", a.rtf)
         }
     );
+    let lake = if a.lake_host {
+        Some(LakeHost::start(&a, &plan, disco)?)
+    } else {
+        None
+    };
     let recorder = a
         .record
         .as_deref()
@@ -514,7 +558,7 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
         .transpose()?;
     let t0 = Instant::now();
     let fleet = if a.processes {
-        run_processes(&a, &plan, disco, &shutdown).map(|seen| (None, seen))
+        run_processes(&a, &plan, disco, &shutdown, lake.as_ref()).map(|seen| (None, seen))
     } else {
         run_in_process(&plan, disco, &shutdown, a.quiet)
             .map(|live| (Some((live.world, live.estimator)), live.monitor))
@@ -525,6 +569,9 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
         r.finish()?;
     }
     let (exact, seen): (Option<(WorldNode, EstimatorNode)>, MonitorNode) = fleet?;
+    if let Some(l) = lake {
+        l.finish(&a, &plan, &seen)?;
+    }
     write_outputs(
         &plan,
         (
@@ -550,14 +597,21 @@ struct ChildNode {
     next_start: Option<Instant>,
 }
 
-fn start_child(a: &LaunchArgs, exe: &Path, ns: &str, name: &str) -> Result<Child> {
+fn start_child(
+    a: &LaunchArgs,
+    exe: &Path,
+    ns: &str,
+    name: &str,
+    lake: Option<&LakeHost>,
+    duration: f64,
+) -> Result<Child> {
     let mut cmd = Command::new(exe);
     cmd.arg("launch");
     if let Some(p) = &a.params {
         cmd.arg(p);
     }
     cmd.args(["--node", name, "--ns", ns, "--duration"])
-        .arg(a.duration.to_string())
+        .arg(duration.to_string())
         .arg("--rtf")
         .arg(a.rtf.to_string());
     if a.wall_time {
@@ -578,6 +632,14 @@ fn start_child(a: &LaunchArgs, exe: &Path, ns: &str, name: &str) -> Result<Child
     for o in &a.overrides {
         cmd.arg("-p").arg(o);
     }
+    if let Some(l) = lake {
+        if LakeHost::is_on_lake(name) {
+            cmd.arg("--netns").arg(l.host.path());
+        }
+        if let Some(p) = l.summary_of(name) {
+            cmd.arg("--summary").arg(p);
+        }
+    }
     cmd.stdin(Stdio::piped());
     cmd.spawn().with_context(|| format!("starting {ns} {name}"))
 }
@@ -590,6 +652,7 @@ fn run_processes(
     plan: &LaunchPlan,
     disco: Discovery,
     shutdown: &Shutdown,
+    lake: Option<&LakeHost>,
 ) -> Result<MonitorNode> {
     let exe = std::env::current_exe().context("finding the hetpatrol executable")?;
     let (seen, monitor) = spawn_monitor(plan, disco, shutdown, a.quiet)?;
@@ -599,7 +662,7 @@ fn run_processes(
         .transpose()?;
     let mut children: Vec<ChildNode> = Vec::new();
     for (ns, name) in plan.nodes() {
-        let child = start_child(a, &exe, &ns, name)?;
+        let child = start_child(a, &exe, &ns, name, lake, a.duration)?;
         println!("node {ns} {name} pid {}", child.id());
         children.push(ChildNode {
             what: format!("{ns} {name}"),
@@ -614,6 +677,10 @@ fn run_processes(
             std::thread::sleep(Duration::from_millis(300));
         }
     }
+    // A world that dies is started again only in wall time: in sim time it is the clock,
+    // and a clock that starts over would take every node's time back.
+    let world_restarts = a.respawn && a.wall_time;
+    let started = Instant::now();
     let mut world_ok = None;
     while world_ok.is_none() {
         if shutdown.requested() {
@@ -625,7 +692,7 @@ fn run_processes(
                 match ch.try_wait() {
                     Ok(Some(status)) => {
                         c.child = None;
-                        if c.name == "world_sim" {
+                        if c.name == "world_sim" && (status.success() || !world_restarts) {
                             world_ok = Some(if status.success() {
                                 Ok(())
                             } else {
@@ -647,7 +714,13 @@ fn run_processes(
                 }
             } else if c.next_start.is_some_and(|t| Instant::now() >= t) {
                 c.next_start = None;
-                match start_child(a, &exe, &c.ns, c.name) {
+                // A restarted world runs what is left of the mission (wall time only).
+                let left = if c.name == "world_sim" {
+                    (a.duration - started.elapsed().as_secs_f64()).max(1.0)
+                } else {
+                    a.duration
+                };
+                match start_child(a, &exe, &c.ns, c.name, lake, left) {
                     Ok(ch) => {
                         c.restarts += 1;
                         println!(

@@ -19,6 +19,8 @@
 
 pub mod bench;
 pub mod cli;
+pub mod delivery;
+mod lake;
 pub mod launch;
 pub mod patrol;
 pub mod record;

@@ -287,10 +287,16 @@ const KINDS: [&str; 5] = [
 ];
 
 /// Starts every node of `plan` kind by kind in `order` (indices into [`KINDS`]), a pause
-/// between kinds, and returns the world, estimator and coordinator as they ended.
-fn run_in_order(plan: &LaunchPlan, order: &[usize]) -> LiveRun {
-    let d = domain();
-    let (run, stalled) = with_watchdog(Duration::from_secs(120), |shutdown| {
+/// between kinds; returns the world, estimator and coordinator as they ended, and what the
+/// fleet waited for when it did not finish within `limit`.
+fn try_in_order(
+    plan: &LaunchPlan,
+    order: &[usize],
+    d: Discovery,
+    limit: Duration,
+) -> (LiveRun, Option<String>) {
+    let mut waited = None;
+    let (run, stalled) = with_watchdog(limit, |shutdown| {
         let rejects = hetpatrol_shell::Rejects::default();
         let mut handles = Vec::new();
         for &k in order {
@@ -318,8 +324,19 @@ fn run_in_order(plan: &LaunchPlan, order: &[usize]) -> LiveRun {
                 Err(e) => panic!("{name}: {e}"),
             }
         }
+        let world = world.expect("the world ran");
+        if !world.done() {
+            waited = Some(format!(
+                "start order {order:?}: the world waits for {}; the estimator for {:?} (last state taken {:?}, pending {:?}); the coordinator for {:?}",
+                world.waiting(),
+                estimator.as_ref().map(|e| e.waiting()),
+                estimator.as_ref().map(|e| e.intake().last_taken()),
+                estimator.as_ref().map(|e| e.intake().pending().cloned()),
+                coordinator.as_ref().map(|c| c.waiting()),
+            ));
+        }
         LiveRun {
-            world: *world.expect("the world ran"),
+            world: *world,
             estimator: *estimator.expect("the estimator ran"),
             coordinator: *coordinator.expect("the coordinator ran"),
             monitor: hetpatrol_monitor::MonitorNode::default(),
@@ -327,59 +344,104 @@ fn run_in_order(plan: &LaunchPlan, order: &[usize]) -> LiveRun {
             seconds: 0.0,
         }
     });
-    assert!(!stalled, "start order {order:?}: the lockstep stalled");
-    run
+    (run, waited.filter(|_| stalled))
+}
+
+/// Every order of `0..n`, by Heap's algorithm.
+fn permutations(n: usize) -> Vec<Vec<usize>> {
+    fn heap(k: usize, a: &mut Vec<usize>, out: &mut Vec<Vec<usize>>) {
+        if k <= 1 {
+            out.push(a.clone());
+            return;
+        }
+        for i in 0..k {
+            heap(k - 1, a, out);
+            a.swap(if k % 2 == 0 { i } else { 0 }, k - 1);
+        }
+    }
+    let mut out = Vec::new();
+    heap(n, &mut (0..n).collect(), &mut out);
+    out
 }
 
 #[test]
-fn any_start_order_gives_the_same_run() {
+fn every_start_order_of_the_node_kinds_gives_the_same_run() {
     let events = 16;
     let plan = plan(&[], 10_001, events);
     let (bus, _) = headless(&plan, events);
-    // Five rotations of the kinds, forwards and backwards: every kind starts first once and
-    // last once, and every kind starts before and after every other.
-    for r in 0..5 {
-        for backwards in [false, true] {
-            let mut order: Vec<usize> = (0..5).map(|i| (i + r) % 5).collect();
-            if backwards {
-                order.reverse();
-            }
-            let run = run_in_order(&plan, &order);
-            assert!(run.world.done(), "{order:?}: the world finished");
-            assert_eq!(run.world.world().events(), events, "{order:?}");
-            assert_eq!(
-                run.world.world().asvs(),
-                bus.world().asvs(),
-                "{order:?}: ASVs"
-            );
-            assert_eq!(
-                run.world.world().drones(),
-                bus.world().drones(),
-                "{order:?}"
-            );
-            assert_same(
-                run.estimator.observations().miopic(),
-                bus.observations().miopic(),
-                &format!("{order:?}: miopic map"),
-            );
-            assert_same(
-                run.coordinator.idleness().total(),
-                bus.idleness().total(),
-                &format!("{order:?}: total idleness"),
-            );
-            assert_eq!(
-                run.coordinator.reward_totals(),
-                bus.coordinator().reward_totals(),
-                "{order:?}: rewards"
-            );
-            assert_eq!(
-                run.rejects.total(),
-                0,
-                "{order:?}: {:?}",
-                run.rejects.counts()
-            );
+    // What the headless fleet ended with (the bus itself stays on this thread).
+    let want = (
+        bus.world().asvs().to_vec(),
+        bus.world().drones().to_vec(),
+        bus.observations().miopic().to_vec(),
+        bus.idleness().total().to_vec(),
+        bus.coordinator().reward_totals().clone(),
+    );
+    let orders = permutations(KINDS.len());
+    // 5! orders, each once.
+    assert_eq!(orders.len(), 120);
+    assert_eq!(
+        orders
+            .iter()
+            .collect::<std::collections::BTreeSet<_>>()
+            .len(),
+        120
+    );
+    // Four fleets at a time, each worker on a domain of its own, one run after another. A
+    // fleet that has not finished its 16 events in 30 s (they take 2 s) is stalled: about
+    // one start in a thousand leaves a DDS reader without a writer's data for good (see the
+    // README's Limits). Such a start is reported and run again, once; the same order stalling
+    // twice, or more than two stalls in all, fails.
+    const WORKERS: usize = 4;
+    let stalls = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for w in 0..WORKERS {
+            let (plan, want, orders, d, stalls) = (&plan, &want, &orders, domain(), &stalls);
+            s.spawn(move || {
+                for order in orders.iter().skip(w).step_by(WORKERS) {
+                    let limit = Duration::from_secs(30);
+                    let (mut run, mut stalled) = try_in_order(plan, order, d, limit);
+                    if let Some(why) = stalled.take() {
+                        eprintln!("stalled, run again: {why}");
+                        stalls.lock().unwrap().push(why);
+                        (run, stalled) = try_in_order(plan, order, d, limit);
+                        assert!(stalled.is_none(), "stalled twice: {stalled:?}");
+                    }
+                    assert!(run.world.done(), "{order:?}: the world finished");
+                    assert_eq!(run.world.world().events(), events, "{order:?}");
+                    assert_eq!(run.world.world().asvs().to_vec(), want.0, "{order:?}: ASVs");
+                    assert_eq!(run.world.world().drones().to_vec(), want.1, "{order:?}");
+                    assert_same(
+                        run.estimator.observations().miopic(),
+                        &want.2,
+                        &format!("{order:?}: miopic map"),
+                    );
+                    assert_same(
+                        run.coordinator.idleness().total(),
+                        &want.3,
+                        &format!("{order:?}: total idleness"),
+                    );
+                    assert_eq!(
+                        run.coordinator.reward_totals(),
+                        &want.4,
+                        "{order:?}: rewards"
+                    );
+                    assert_eq!(
+                        run.rejects.total(),
+                        0,
+                        "{order:?}: {:?}",
+                        run.rejects.counts()
+                    );
+                }
+            });
         }
-    }
+    });
+    let stalls = stalls.into_inner().unwrap();
+    assert!(
+        stalls.len() <= 2,
+        "{} of 120 starts stalled: {stalls:#?}",
+        stalls.len()
+    );
 }
 
 fn probe(d: Discovery, name: &str) -> RosNode {

@@ -21,6 +21,10 @@ mod fuzz;
 // identical to the headless fleet, any start order, latched topics, malformed input.
 mod dds;
 
+// The fleet split over two hosts joined by a faulty radio link (loss, duplication,
+// reordering, a partition): nothing lost on reliable topics, a bounded recovery.
+mod faults;
+
 // A real ROS 2 peer: rclpy from PyPI (HETPATROL_ROS_PYTHON, see scripts/setup-ros-venv) reads
 // the estimate and plays a real ASV.
 mod interop;

@@ -57,6 +57,8 @@ pub struct Intake {
     restarts: u64,
     /// The newest state announced and not yet taken.
     pending: Option<Watermarks>,
+    /// The newest state taken: a tick of it or of an older one is a repeat.
+    done: Option<Stamp>,
     seen_tick: bool,
 }
 
@@ -72,14 +74,20 @@ impl Intake {
         self.lost = 0;
         self.restarts = 0;
         self.pending = None;
+        self.done = None;
         self.seen_tick = false;
     }
 
     /// Takes the tick of a state: it becomes the pending state when it is newer than the one
-    /// pending. A node that starts with the fleet sees the initial state first (no data yet);
-    /// one whose first tick already counts data joined late or restarted: what came before
-    /// can never all arrive, so it is not waited for ([`Intake::adopt_floor`]).
+    /// pending and than the last one taken (the world repeats a tick while it waits, and a
+    /// state must not be taken twice). A node that starts with the fleet sees the initial
+    /// state first (no data yet); one whose first tick already counts data joined late or
+    /// restarted: what came before can never all arrive, so it is not waited for
+    /// ([`Intake::adopt_floor`]).
     pub fn tick(&mut self, w: &Watermarks) {
+        if self.done.is_some_and(|d| w.stamp <= d) {
+            return;
+        }
         if !self.seen_tick {
             self.seen_tick = true;
             if w.next.iter().any(|&(_, n)| n > 0) {
@@ -91,6 +99,11 @@ impl Intake {
         }
     }
 
+    /// The newest state taken (complete, or taken in by other means), if any.
+    pub fn last_taken(&self) -> Option<Stamp> {
+        self.done
+    }
+
     /// The pending state, if any.
     pub fn pending(&self) -> Option<&Watermarks> {
         self.pending.as_ref()
@@ -99,6 +112,7 @@ impl Intake {
     /// The pending state once all its data is in; it is no longer pending after.
     pub fn take_complete(&mut self) -> Option<Watermarks> {
         if self.pending.as_ref().is_some_and(|w| self.reaches(w)) {
+            self.done = self.pending.as_ref().map(|w| w.stamp);
             self.pending.take()
         } else {
             None
@@ -107,7 +121,9 @@ impl Intake {
 
     /// Drops the pending state (it was taken in by other means).
     pub fn clear_pending(&mut self) {
-        self.pending = None;
+        if let Some(w) = self.pending.take() {
+            self.done = Some(w.stamp);
+        }
     }
 
     /// Admits `(agent, sequence)` stamped `stamp`.
@@ -159,6 +175,20 @@ impl Intake {
     /// How many of `agent`'s messages are in without a gap from its first (`0`).
     pub fn next(&self, agent: AgentId) -> u32 {
         self.tracks.get(&agent).map_or(0, |t| t.next)
+    }
+
+    /// How many distinct messages of `agent` were admitted: the gapless prefix less its
+    /// holes, plus those in beyond a gap.
+    pub fn admitted(&self, agent: AgentId) -> u64 {
+        self.tracks.get(&agent).map_or(0, |t| {
+            let holes: u64 = t.holes.iter().map(|(s, e)| u64::from(e - s)).sum();
+            u64::from(t.next) - holes + t.ahead.len() as u64
+        })
+    }
+
+    /// Every agent heard from.
+    pub fn agents(&self) -> impl Iterator<Item = AgentId> + '_ {
+        self.tracks.keys().copied()
     }
 
     /// Whether every watermark is reached.
@@ -226,6 +256,43 @@ mod tests {
     }
 
     #[test]
+    fn a_repeated_tick_of_a_taken_state_is_not_pending_again() {
+        let a = AgentId::asv(0);
+        let mut i = Intake::new();
+        let w0 = Watermarks {
+            stamp: s(0),
+            next: vec![(a, 0)],
+        };
+        i.tick(&w0);
+        assert_eq!(i.take_complete(), Some(w0.clone()));
+        // The world repeats state 0 while it waits: nothing to take again.
+        i.tick(&w0);
+        assert_eq!(i.pending(), None);
+        let w1 = Watermarks {
+            stamp: s(5),
+            next: vec![(a, 1)],
+        };
+        i.tick(&w1);
+        i.clear_pending();
+        i.tick(&w1);
+        i.tick(&w0);
+        assert_eq!(
+            i.pending(),
+            None,
+            "neither the one cleared nor an older one"
+        );
+        let w2 = Watermarks {
+            stamp: s(9),
+            next: vec![(a, 1)],
+        };
+        i.tick(&w2);
+        assert_eq!(i.pending(), Some(&w2));
+        i.clear();
+        i.tick(&w0);
+        assert_eq!(i.pending(), Some(&w0), "a cleared intake starts over");
+    }
+
+    #[test]
     fn admits_each_message_once_in_any_order() {
         let a = AgentId::asv(0);
         let mut i = Intake::new();
@@ -233,8 +300,10 @@ mod tests {
         i.admit(a, 0, s(1)).unwrap();
         assert_eq!(i.next(a), 1, "1 is missing");
         assert_eq!(i.admit(a, 2, s(1)).unwrap_err().kind, RejectKind::Duplicate);
+        assert_eq!(i.admitted(a), 2, "0 and 2");
         i.admit(a, 1, s(1)).unwrap();
         assert_eq!(i.next(a), 3);
+        assert_eq!(i.admitted(a), 3);
         assert_eq!(i.admit(a, 0, s(1)).unwrap_err().kind, RejectKind::Duplicate);
         let w = Watermarks {
             stamp: s(1),

@@ -155,6 +155,11 @@ impl EstimatorNode {
         self.errors
     }
 
+    /// The exactly-once bookkeeping of every agent's samples and snapshots.
+    pub fn intake(&self) -> &hetpatrol_protocol::Intake {
+        &self.intake
+    }
+
     /// Messages known lost: gaps in a vehicle's sequence that never closed, or published
     /// before this node joined.
     pub fn lost(&self) -> u64 {

@@ -169,6 +169,8 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let mut poses: BTreeMap<AgentId, VehiclePose> = BTreeMap::new();
     let mut out = Vec::new();
     tracing::info!(node = %name, estimator = %core.estimator_name(), lockstep, asvs = roster.asvs, drones = roster.drones, "estimator ready");
+    // Lockstep: the last state estimated and its stamped image.
+    let mut answered: Option<(Stamp, hetpatrol_msgs::sensor_msgs::Image)> = None;
     inputs.run(&setup.shutdown, |item| {
         // Which topic a refusal by the core is about.
         let mut from: &str = "(clock)";
@@ -197,6 +199,13 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             Incoming::Msg(In::Time(TimeMsg::Tick(m))) => {
                 from = topics::LOCKSTEP_TICK.name;
                 match cv::watermarks_from_msg(&m) {
+                    // The world repeats a state it still waits on: our answer may not have
+                    // reached it (or the coordinator), so it goes again, unchanged.
+                    Ok(w) if answered.as_ref().is_some_and(|(s, _)| *s == w.stamp) => {
+                        if let Some((_, img)) = &answered {
+                            image.publish(img.clone());
+                        }
+                    }
                     Ok(w) => core.handle(EstimatorInput::Tick(&w), &mut out),
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
@@ -227,7 +236,11 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                 EstimatorOutput::Estimate(stamp) => {
                     let e = core.estimate();
                     // The stamped image first: the world and the coordinator wait for it.
-                    image.publish(cv::field_image(&map, &e.mean, stamp));
+                    let img = cv::field_image(&map, &e.mean, stamp);
+                    image.publish(img.clone());
+                    if lockstep {
+                        answered = Some((stamp, img));
+                    }
                     array.publish(cv::grid_array(&map, &e.mean));
                     if let Some(s) = &e.std {
                         stddev.publish(cv::grid_array(&map, s));

@@ -874,6 +874,12 @@ impl WorldNode {
         }
     }
 
+    /// How many samples and snapshots each agent has published so far (sequences `0..next`),
+    /// as of the current state: what the lockstep ticks announce, in any time mode.
+    pub fn published(&self) -> Watermarks {
+        self.watermarks()
+    }
+
     fn watermarks(&self) -> Watermarks {
         Watermarks {
             stamp: self.stamp,

@@ -139,15 +139,18 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
     let georef = core.georef().clone();
     let mut out = Vec::new();
     let mut last_progress = Instant::now();
+    let mut last_repeat = last_progress;
     let mut warned = false;
     tracing::info!(node = %name, asvs = roster.asvs, drones = roster.drones, lockstep = cfg.lockstep, "world ready on {}×{} cells", core.map().rows(), core.map().cols());
     core.start(&mut out);
     let refuse = |topic: &str, r: &Reject| rejects.refuse(&name, topic, r);
     let mut finished = false;
     // `from`: the topic whose message the outputs answer, for the core's refusals.
+    let mut announced = Announced::default();
     let publish = |core: &WorldNode,
                    out: &mut Vec<WorldOutput>,
                    finished: &mut bool,
+                   announced: &mut Announced,
                    from: &str| {
         // Each vehicle's own pose and fix go out last: the fleet waits on /tf, the samples
         // and the tick, nobody on these.
@@ -165,9 +168,13 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
                     clock_pub.publish(Clock {
                         clock: cv::time_of(s),
                     });
+                    announced.clock = Some(s);
                 }
                 WorldOutput::Poses { poses, .. } => {
                     tf_pub.publish(cv::tf_msg(&poses));
+                    for p in &poses {
+                        announced.poses.insert(p.agent, *p);
+                    }
                     own_topics.extend(poses);
                 }
                 WorldOutput::Sample(s) => {
@@ -182,6 +189,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
                 }
                 WorldOutput::Tick(w) => {
                     tick_pub.publish(cv::tick_msg(&w));
+                    announced.tick = Some(w);
                 }
                 WorldOutput::Offline(a) => {
                     tracing::warn!("{a}'s planner is silent: {a} is offline")
@@ -202,7 +210,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
             }
         }
     };
-    publish(&core, &mut out, &mut finished, "(start)");
+    publish(&core, &mut out, &mut finished, &mut announced, "(start)");
     let goal_topics: BTreeMap<AgentId, String> = goal_subs
         .iter()
         .map(|(a, s)| (*a, s.topic().to_owned()))
@@ -252,14 +260,38 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
             }
             Incoming::Tick => {}
         }
-        publish(&core, &mut out, &mut finished, from);
+        publish(&core, &mut out, &mut finished, &mut announced, from);
         core.handle(WorldInput::Wall(clock.secs()), &mut out);
         core.handle(WorldInput::Advance, &mut out);
-        publish(&core, &mut out, &mut finished, "(clock)");
+        publish(&core, &mut out, &mut finished, &mut announced, "(clock)");
         if core.world().events() != before {
             last_progress = Instant::now();
+            last_repeat = last_progress;
             warned = false;
-        } else if cfg.lockstep && !warned && last_progress.elapsed() > Duration::from_secs(10) {
+        } else if cfg.lockstep && last_repeat.elapsed() >= REPEAT_AFTER {
+            // A late joiner can miss the latched history of a state (the DDS history of a
+            // writer that matched it late); the state is announced again, unchanged, and every
+            // receiver takes a repeat as nothing new.
+            last_repeat = Instant::now();
+            tracing::info!("state {} announced again: {}", core.stamp(), core.waiting());
+            let mut again = Vec::new();
+            if let Some(w) = &announced.tick {
+                again.push(WorldOutput::Tick(w.clone()));
+            }
+            if !announced.poses.is_empty() {
+                again.push(WorldOutput::Poses {
+                    stamp: core.stamp(),
+                    poses: announced.poses.values().copied().collect(),
+                });
+            }
+            again.extend(announced.clock.map(WorldOutput::Clock));
+            publish(&core, &mut again, &mut finished, &mut announced, "(repeat)");
+        }
+        if core.world().events() == before
+            && cfg.lockstep
+            && !warned
+            && last_progress.elapsed() > Duration::from_secs(10)
+        {
             warned = true;
             tracing::warn!(
                 "the world is waiting (lockstep): {}; is every node running?",
@@ -284,6 +316,18 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
     }
     Ok(core)
 }
+
+/// What the world last published of its state: a lockstep world that waits this long
+/// publishes it again.
+#[derive(Default)]
+struct Announced {
+    tick: Option<hetpatrol_protocol::Watermarks>,
+    clock: Option<hetpatrol_protocol::Stamp>,
+    poses: BTreeMap<AgentId, hetpatrol_protocol::VehiclePose>,
+}
+
+/// How long a lockstep world waits on a state before it announces the state again.
+const REPEAT_AFTER: Duration = Duration::from_secs(2);
 
 /// How long the world's participant stays after the run's end.
 const END_LINGER: Duration = Duration::from_secs(1);

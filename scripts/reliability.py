@@ -1,0 +1,331 @@
+"""The reliability matrix of the live fleet; scripts/reliability runs it (see there).
+
+Each part runs the real `hetpatrol` binary and measures from what it writes (the launch
+report, the metrics CSV, /proc): nothing here is simulated. The results go to a Markdown
+table, printed and, with --readme, written into README.md between the reliability markers.
+"""
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+EXE = ROOT / "target" / "release" / "hetpatrol"
+DOMAINS = iter(range(225, 233))
+
+
+def pond_overrides(work: Path):
+    """A hexagonal pond 200 m x 150 m of 5 m cells (40 x 30), vehicles at 2 m/s: a cell every
+    2.5 s of wall time, so a minute of wall time is a mission."""
+    lat0, lon0, dlat, dlon = -25.30, -57.35, 150 / 111_320, 200 / 100_640
+    ring = [(0.25, 0), (0.75, 0), (1, 0.5), (0.75, 1), (0.25, 1), (0, 0.5), (0.25, 0)]
+    pond = work / "pond.geojson"
+    pond.write_text(json.dumps({"type": "Polygon", "coordinates": [
+        [[lon0 + x * dlon, lat0 + y * dlat] for x, y in ring]]}))
+    return [
+        f"world_sim:map_file:={pond}",
+        "world_sim:cell_size_m:=5.0",
+        "world_sim:asv_starts:=[[15,20],[12,16],[18,24],[15,12]]",
+        "world_sim:drone_starts:=[[15,28]]",
+        "world_sim:asv_speed_mps:=2.0",
+        "vehicle_timeout_s:=2.0",
+    ]
+
+
+def launch(work: Path, name: str, args, overrides, on_line=None):
+    """Runs `hetpatrol launch`; returns (stdout lines, csv rows, wall seconds)."""
+    csv = work / f"{name}.csv"
+    cmd = [str(EXE), "launch", "--quiet", "--domain", str(next(DOMAINS))]
+    cmd += ["--csv", str(csv), "--png", str(work / f"{name}.png")] + list(args)
+    for o in overrides:
+        cmd += ["-p", o]
+    t0 = time.time()
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, text=True,
+                         env={**os.environ, "HETPATROL_LOG": "warn"})
+    lines = []
+    for line in p.stdout:
+        line = line.rstrip("\n")
+        lines.append(line)
+        if on_line:
+            on_line(line)
+    if p.wait() != 0:
+        raise RuntimeError(f"{name}: launch failed:\n" + "\n".join(lines[-30:]))
+    return lines, read_csv(csv), time.time() - t0
+
+
+def read_csv(path: Path):
+    text = path.read_text().splitlines()
+    head = text[0].split(",")
+    return [dict(zip(head, map(float, l.split(",")))) for l in text[1:] if l]
+
+
+def link_runs(work: Path, rows):
+    """The fleet over two hosts (launch --lake-host) under each fault."""
+    faults = [
+        ("loss 10%", ["8:loss=0.1", "50:clear"]),
+        ("loss 30%", ["8:loss=0.3", "50:clear"]),
+        ("loss 40%", ["8:loss=0.4", "50:clear"]),
+        ("dup 10% + reorder 10%", ["8:dup=0.1,reorder=0.1", "50:clear"]),
+        ("partition 30 s", ["15:down", "45:up"]),
+    ]
+    for label, link in faults:
+        report = work / "report.json"
+        args = ["--processes", "--lake-host", "--wall-time", "--duration", "60",
+                "--estimator", "miopic", "--report", str(report)]
+        for l in link:
+            args += ["--link", l]
+        _, csv, _ = launch(work, "link", args, pond_overrides(work))
+        r = json.loads(report.read_text())
+        d, k = r["delivery"] or {}, r["link"]
+        rec = [x["recovered_after_s"] for x in r["recoveries"]]
+        rows.append({
+            "part": "link",
+            "case": label,
+            "load": "4 ASVs + 1 drone, 60 s wall, two hosts",
+            "inputs": f'{k["offered"]} datagrams, {k["lost"] + k["blocked"]} dropped, '
+                      f'{k["duplicated"]} repeated, {k["reordered"]} reordered',
+            "lost": f'{d.get("missing", "?")} of {d.get("published", "?")} samples+snapshots '
+                    f'({d.get("duplicates", "?")} repeats refused)',
+            "recover": (f"{rec[0]:.1f} s after the heal" if rec and rec[0] is not None
+                        else ("never" if rec else "-")),
+        })
+        print(rows[-1], flush=True)
+
+
+def crash_run(work: Path, rows):
+    """kill -9 one node of each kind in turn, restarted after 2 s (launch --respawn). Back
+    means: an ASV or the drone counted online again; the estimator's RMSE as good as before
+    the kill; the coordinator's coverage at 95% of before; the world's samples flowing (the
+    ASV idleness falls)."""
+    kills = [("/asv_1 asv", 12), ("/drone_0 drone_camera", 24), ("/ estimator", 36),
+             ("/ coordinator", 48), ("/ world_sim", 60)]
+    pids, killed, t0 = {}, {}, time.time()
+
+    def on_line(line):
+        f = line.split()
+        if len(f) >= 5 and f[0] == "node" and f[3] == "pid":
+            pids[f"{f[1]} {f[2]}"] = int(f[4])
+
+    import threading
+
+    def killer():
+        for node, at in kills:
+            while time.time() - t0 < at:
+                time.sleep(0.05)
+            os.kill(pids[node], signal.SIGKILL)
+            killed[node] = time.time()
+
+    th = threading.Thread(target=killer)
+    th.start()
+    args = ["--processes", "--respawn", "--respawn-delay", "2", "--wall-time",
+            "--duration", "76", "--estimator", "miopic"]
+    lines, csv, _ = launch(work, "crash", args, pond_overrides(work), on_line)
+    th.join()
+    for node, at in killed.items():
+        before = [r for r in csv if at - 3 <= r["stamp_s"] < at]
+        after = [r for r in csv if r["stamp_s"] >= at]
+        b = before[-1] if before else None
+        if "asv" in node:
+            ok = lambda r: r["asvs_online"] == 4
+        elif "drone" in node:
+            ok = lambda r: r["drones_online"] == 1
+        elif "estimator" in node:
+            ok = lambda r: b and r["stamp_s"] > at + 2 and r["estimate_rmse"] <= b["estimate_rmse"] + 1e-6
+        elif "coordinator" in node:
+            ok = lambda r: b and r["stamp_s"] > at + 2 and r["coverage"] >= 0.95 * b["coverage"]
+        else:
+            # The restarted world's first sample: the ASV idleness falls again.
+            ok = lambda r: False
+        back = next((r["stamp_s"] - at for r in after if ok(r)), None)
+        if "world" in node:
+            back = next((q["stamp_s"] - at for p, q in zip(after, after[1:])
+                         if q["stamp_s"] > at + 2 and q["mean_asv_idleness"] < p["mean_asv_idleness"]),
+                        None)
+        restarted = any(node in l and "(restart" in l for l in lines)
+        rows.append({
+            "part": "crash",
+            "case": f"kill -9 {node.split()[1]} ({node.split()[0]})",
+            "load": "4 ASVs + 1 drone, 76 s wall, one process per node",
+            "inputs": "restarted" if restarted else "NOT restarted",
+            "lost": "-",
+            "recover": f"{back:.1f} s after the kill (2 s of it the restart delay)" if back is not None
+                       else "never",
+        })
+        print(rows[-1], flush=True)
+
+
+def order_run(rows):
+    """Every start order of the node kinds: the integration test, 120 lockstep runs."""
+    t0 = time.time()
+    cmd = ["cargo", "test", "--offline", "--test", "integration", "--",
+           "dds::every_start_order_of_the_node_kinds_gives_the_same_run", "--exact"]
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    rows.append({
+        "part": "start order",
+        "case": "all 120 orders of world, estimator, coordinator, ASVs, drone",
+        "load": "default fleet, 16 lockstep events each",
+        "inputs": "-",
+        "lost": "identical to headless" if r.returncode == 0 else "FAILED",
+        "recover": f"{time.time() - t0:.0f} s in all",
+    })
+    print(rows[-1], flush=True)
+
+
+def rss_of_tree(pid: int) -> int:
+    """Resident set of `pid` and its descendants, kB."""
+    total, todo = 0, [pid]
+    while todo:
+        p = todo.pop()
+        try:
+            with open(f"/proc/{p}/status") as f:
+                m = re.search(r"VmRSS:\s+(\d+)", f.read())
+                total += int(m.group(1)) if m else 0
+            with open(f"/proc/{p}/task/{p}/children") as f:
+                todo += [int(c) for c in f.read().split()]
+        except OSError:
+            pass
+    return total
+
+
+def soak(work: Path, rows, seconds: float, estimator: str, label: str):
+    """The DDS fleet (threads, lockstep, the embedded lake) at --rtf 0 for about `seconds`:
+    as many events as this machine runs in that time, RSS sampled every minute, then its
+    final metrics against the headless fleet of the same seed and event count."""
+    def run(events, every=None):
+        csv = work / "soak.csv"
+        cmd = [str(EXE), "launch", "--quiet", "--rtf", "0", "--duration", "100000d",
+               "--events", str(events), "--seed", "10000", "--estimator", estimator,
+               "--domain", str(next(DOMAINS)), "--csv", str(csv), "--png", str(work / "soak.png")]
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                             env={**os.environ, "HETPATROL_LOG": "warn"})
+        t0, samples, err = time.time(), [], []
+        reader = __import__("threading").Thread(target=lambda: err.extend(p.stderr))
+        reader.start()
+        while p.poll() is None:
+            time.sleep(0.5)
+            if every and time.time() - t0 >= every * (len(samples) + 1):
+                samples.append((time.time() - t0, rss_of_tree(p.pid)))
+                print(f"soak {label}: {samples[-1][0]:.0f} s, RSS {samples[-1][1] / 1024:.1f} MiB",
+                      flush=True)
+        reader.join()
+        if p.returncode != 0:
+            raise RuntimeError(f"soak {label}: launch failed: {''.join(err[-20:])}")
+        return time.time() - t0, samples, read_csv(csv), "".join(err)
+
+    cal = 2000
+    wall, _, _, _ = run(cal)
+    events = max(cal, int(cal / wall * seconds))
+    wall, samples, csv, err = run(events, every=60 if seconds >= 600 else seconds / 10)
+    rejected = len(re.findall(r"rejected a message", err))
+    # After warm-up (the first fifth), RSS must stay within 5%.
+    warm = [kb for t, kb in samples if t >= wall / 5] or [kb for _, kb in samples]
+    growth = (max(warm) - warm[0]) / warm[0] if warm else float("nan")
+    last = csv[-1]
+    h = json.loads(subprocess.run(
+        [str(EXE), "simulate", "--episodes", "1", "--steps", str(events), "--seed", "10000",
+         "--json"], capture_output=True, text=True, check=True).stdout)
+    d = max(abs(last["coverage"] - h["coverage_final"]),
+            abs(last["mean_total_idleness"] - h["total_idleness_mean_final"]),
+            abs(last["mean_asv_idleness"] - h["asv_idleness_mean_final"]))
+    rows.append({
+        "part": "soak",
+        "case": label,
+        "load": f"default fleet, lockstep at --rtf 0: {events} events in {wall / 60:.0f} min "
+                f"({events / wall:.0f}/s)",
+        "inputs": f"{rejected} rejections logged",
+        "lost": ("same final metrics as headless" if d < 1e-5
+                 else f"final metrics differ from headless by {d:.2e}"),
+        "recover": (f"RSS {warm[0] / 1024:.0f} -> {max(warm) / 1024:.0f} MiB after warm-up "
+                    f"({100 * growth:+.1f}%)") if warm else "-",
+    })
+    print(rows[-1], flush=True)
+
+
+def fuzz(rows, runs: int):
+    """Every libFuzzer target (scripts/fuzz), when nightly and cargo-fuzz are here."""
+    have = subprocess.run(["cargo", "+nightly", "fuzz", "--version"], capture_output=True)
+    if have.returncode != 0:
+        rows.append({"part": "fuzz", "case": "cargo fuzz", "load": "-",
+                     "inputs": "not run: no nightly toolchain with cargo-fuzz", "lost": "-",
+                     "recover": "-"})
+        return
+    out = subprocess.run([str(ROOT / "scripts" / "fuzz")], capture_output=True, text=True,
+                         env={**os.environ, "RUNS": str(runs)}).stdout
+    for line in out.splitlines():
+        f = [c.strip() for c in line.strip("|").split("|")]
+        if len(f) == 5 and f[1].isdigit():
+            rows.append({"part": "fuzz", "case": f"target {f[0]}", "load": f"{f[2]} s",
+                         "inputs": f"{f[1]} inputs", "lost": f"{f[4]} crashes",
+                         "recover": "-"})
+
+
+def table(rows):
+    out = ["| part | case | load held | faults / bad inputs | messages lost | time to recover / RSS |",
+           "|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f'| {r["part"]} | {r["case"]} | {r["load"]} | {r["inputs"]} | {r["lost"]} | {r["recover"]} |')
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--parts", default="link,crash,order,soak,fuzz")
+    ap.add_argument("--soak", type=float, default=3600, help="soak seconds (miopic)")
+    ap.add_argument("--vae-soak", type=float, default=600, help="soak seconds with the VAE")
+    ap.add_argument("--fuzz-runs", type=int, default=1_000_000)
+    ap.add_argument("--readme", action="store_true", help="write the table into README.md")
+    a = ap.parse_args()
+    parts = a.parts.split(",")
+    # Each part's rows are kept, so that parts run at different times make one table.
+    store = ROOT / "target" / "reliability"
+    store.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as d:
+        work = Path(d)
+        for part in parts:
+            rows = []
+            if part == "link":
+                link_runs(work, rows)
+            elif part == "crash":
+                crash_run(work, rows)
+            elif part == "order":
+                order_run(rows)
+            elif part == "soak":
+                soak(work, rows, a.soak, "miopic", f"{a.soak / 60:.0f} min, miopic")
+                if a.vae_soak > 0:
+                    soak(work, rows, a.vae_soak, "vae", f"{a.vae_soak / 60:.0f} min, shipped VAE-UNet")
+            elif part == "fuzz":
+                fuzz(rows, a.fuzz_runs)
+            else:
+                sys.exit(f"unknown part {part!r} (link, crash, order, soak, fuzz)")
+            (store / f"{part}.json").write_text(json.dumps(
+                {"date": time.strftime("%Y-%m-%d"), "rows": rows}, indent=1))
+    rows, dates = [], set()
+    for part in ["link", "crash", "order", "soak", "fuzz"]:
+        f = store / f"{part}.json"
+        if f.exists():
+            kept = json.loads(f.read_text())
+            rows += kept["rows"]
+            dates.add(kept["date"])
+    t = table(rows)
+    print(t)
+    if a.readme:
+        readme = ROOT / "README.md"
+        text = readme.read_text()
+        start, end = "<!-- reliability:start -->", "<!-- reliability:end -->"
+        if start not in text:
+            sys.exit("README.md has no reliability markers")
+        body = (f"{start}\nMeasured by `scripts/reliability` on {', '.join(sorted(dates))} "
+                f"({os.cpu_count()} cores):\n\n{t}\n")
+        text = text[: text.index(start)] + body + text[text.index(end):]
+        readme.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
