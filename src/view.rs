@@ -85,7 +85,7 @@ impl Viewer {
         let handle = std::thread::Builder::new()
             .name("live view".into())
             .spawn(move || {
-                let mut cache: Option<(usize, Vec<u8>)> = None;
+                let mut cache: Option<(u64, Vec<u8>)> = None;
                 while !shutdown.requested() {
                     match listener.accept() {
                         Ok((stream, _)) => {
@@ -121,7 +121,7 @@ fn answer(
     plan: &LaunchPlan,
     seen: &Mutex<MonitorNode>,
     dir: &std::path::Path,
-    cache: &mut Option<(usize, Vec<u8>)>,
+    cache: &mut Option<(u64, Vec<u8>)>,
 ) -> Result<()> {
     stream.set_nonblocking(false)?;
     stream.set_read_timeout(Some(Duration::from_secs(2)))?;
@@ -140,14 +140,14 @@ fn answer(
             ("200 OK", "application/json", metrics_json(&m).into_bytes())
         }
         "/frame.png" => {
-            let n = lock(seen).metrics.len();
+            let n = lock(seen).received();
             let fresh = cache.as_ref().is_some_and(|(k, _)| *k == n);
             if !fresh {
                 // A copy to render from: the monitor node goes on taking messages meanwhile.
                 let m = lock(seen).clone();
                 let png = dir.join("frame.png");
                 crate::launch::render_state(plan, "live (DDS)", None, None, &m, &png)?;
-                *cache = Some((m.metrics.len(), std::fs::read(&png)?));
+                *cache = Some((m.received(), std::fs::read(&png)?));
             }
             let bytes = cache.as_ref().map(|(_, b)| b.clone()).unwrap_or_default();
             ("200 OK", "image/png", bytes)

@@ -45,7 +45,17 @@ use hetpatrol_coordinator::MetricsReport;
 use hetpatrol_grid::Cell;
 use hetpatrol_protocol::{AgentId, AgentKind, VehiclePose};
 
-/// Every vehicle's path: the cells of its successive poses, repeats dropped.
+/// Cells kept of each vehicle's trail: the newest, so that a mission of any length shows (and
+/// sends in its `nav_msgs/Path`) a bounded trail.
+pub const TRAIL_KEPT: usize = 5_000;
+
+/// Metrics reports the monitor keeps: beyond this many, every other one is dropped and half
+/// as many are kept from then on, so any mission keeps an evenly spaced series of at most
+/// this many, and always the newest. (`--record` keeps every one.)
+pub const METRICS_KEPT: usize = 20_000;
+
+/// Every vehicle's path: the cells of its successive poses, repeats dropped; the newest
+/// [`TRAIL_KEPT`] (to twice that) of each.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trails {
     paths: BTreeMap<AgentId, Vec<Cell>>,
@@ -58,6 +68,9 @@ impl Trails {
             let path = self.paths.entry(p.agent).or_default();
             if path.last() != Some(&p.cell) {
                 path.push(p.cell);
+                if path.len() >= 2 * TRAIL_KEPT {
+                    path.drain(..TRAIL_KEPT);
+                }
             }
         }
     }
@@ -116,8 +129,15 @@ pub enum MonitorInput<'a> {
 /// The monitor's handler.
 #[derive(Clone, Debug, Default)]
 pub struct MonitorNode {
-    /// Every metrics report, in arrival order.
+    /// The metrics reports, in arrival order: every one up to [`METRICS_KEPT`], then evenly
+    /// thinned, the newest always last.
     pub metrics: Vec<MetricsReport>,
+    /// Metrics reports received.
+    received: u64,
+    /// Of the reports received, every `stride`-th is kept (the first included).
+    stride: u64,
+    /// The last kept report is the newest, not one on the stride.
+    newest_extra: bool,
     /// The latest estimate.
     pub estimate: Option<Vec<f32>>,
     /// The latest ASV idleness.
@@ -146,7 +166,7 @@ impl MonitorNode {
     pub fn handle(&mut self, input: MonitorInput<'_>) -> Option<String> {
         match input {
             MonitorInput::Metrics(m) => {
-                self.metrics.push(*m);
+                self.keep(*m);
                 if self.wall - self.last_print >= 1.0 || self.metrics.len() == 1 {
                     self.last_print = self.wall;
                     return Some(progress(m));
@@ -174,6 +194,37 @@ impl MonitorNode {
             MonitorInput::Status(node) => self.liveness.heard(node, self.wall, &mut self.changes),
         }
         None
+    }
+
+    /// Metrics reports received so far (more than [`MonitorNode::metrics`] holds on a long
+    /// mission).
+    pub fn received(&self) -> u64 {
+        self.received
+    }
+
+    fn keep(&mut self, m: MetricsReport) {
+        let k = self.received;
+        self.received += 1;
+        let stride = self.stride.max(1);
+        if self.newest_extra {
+            self.metrics.pop();
+        }
+        self.metrics.push(m);
+        self.newest_extra = k % stride != 0;
+        if self.metrics.len() - usize::from(self.newest_extra) > METRICS_KEPT {
+            // The kept reports sit at multiples of the stride; every other one of them sits
+            // at a multiple of twice the stride. The newest (on the old stride) goes back on
+            // top, as the newest.
+            self.metrics.pop();
+            let mut i = 0usize;
+            self.metrics.retain(|_| {
+                i += 1;
+                i % 2 == 1
+            });
+            self.stride = 2 * stride;
+            self.metrics.push(m);
+            self.newest_extra = k % self.stride != 0;
+        }
     }
 
     /// The liveness changes since the last call.
@@ -302,5 +353,58 @@ mod tests {
             Some("204.000,2,204,0.25,0.5,0.75,0.125,0.0625,0.25,0.5,4,1")
         );
         assert_eq!(lines.count(), 2);
+    }
+
+    #[test]
+    fn a_long_mission_keeps_an_evenly_thinned_series_and_the_newest() {
+        let report = |k: u64| MetricsReport {
+            stamp: Stamp::from_secs_f64(k as f64),
+            event_index: k,
+            sim_time_s: k as f64,
+            coverage: 0.0,
+            mean_asv_idleness: 0.0,
+            mean_total_idleness: 0.0,
+            weighted_idleness: 0.0,
+            estimate_mse: 0.0,
+            estimate_rmse: 0.0,
+            estimate_w_rmse: 0.0,
+            asvs_online: 0,
+            drones_online: 0,
+        };
+        let mut n = MonitorNode::default();
+        for k in 0..METRICS_KEPT as u64 {
+            n.handle(MonitorInput::Metrics(&report(k)));
+        }
+        assert_eq!(n.metrics.len(), METRICS_KEPT, "every one so far");
+        // By hand, with 20,000 kept: the 20,001st report (index 20,000) halves the series to
+        // 0, 2, …, 20,000; index 40,000 halves it again to 0, 4, …, 40,000. After index
+        // 60,006 the series is 0, 4, …, 60,004 (15,002 reports) and 60,006 as the newest.
+        for k in METRICS_KEPT as u64..60_007 {
+            n.handle(MonitorInput::Metrics(&report(k)));
+        }
+        let idx: Vec<u64> = n.metrics.iter().map(|m| m.event_index).collect();
+        assert_eq!(n.received(), 60_007);
+        assert_eq!(idx.len(), 15_003);
+        assert_eq!(idx[..3], [0, 4, 8]);
+        assert_eq!(idx[idx.len() - 2..], [60_004, 60_006]);
+        assert!(idx[..idx.len() - 1].windows(2).all(|w| w[1] - w[0] == 4));
+    }
+
+    #[test]
+    fn a_trail_keeps_its_newest_cells() {
+        let mut t = Trails::default();
+        let a = AgentId::asv(0);
+        for k in 0..(3 * TRAIL_KEPT) as i32 {
+            t.record(&[pose(a, k % 2, k)]);
+        }
+        let trail = t.of(a);
+        assert!(trail.len() >= TRAIL_KEPT && trail.len() < 2 * TRAIL_KEPT);
+        assert_eq!(
+            trail.last(),
+            Some(&Cell::new(
+                (3 * TRAIL_KEPT as i32 - 1) % 2,
+                3 * TRAIL_KEPT as i32 - 1
+            ))
+        );
     }
 }
