@@ -132,19 +132,25 @@ def crash_run(work: Path, rows):
         before = [r for r in csv if at - 3 <= r["stamp_s"] < at]
         after = [r for r in csv if r["stamp_s"] >= at]
         b = before[-1] if before else None
-        if "asv" in node:
-            ok = lambda r: r["asvs_online"] == 4
-        elif "drone" in node:
-            ok = lambda r: r["drones_online"] == 1
+        if "asv" in node or "drone" in node:
+            # Dropped once vehicle_timeout_s passed, then counted again.
+            key, want = ("asvs_online", 4) if "asv" in node else ("drones_online", 1)
+            gone = next((i for i, r in enumerate(after) if r[key] < want), None)
+            back = None if gone is None else next(
+                (r["stamp_s"] - at for r in after[gone:] if r[key] == want), None)
         elif "estimator" in node:
-            ok = lambda r: b and r["stamp_s"] > at + 2 and r["estimate_rmse"] <= b["estimate_rmse"] + 1e-6
+            # The first estimate of the restarted estimator (the RMSE moves again), as good as
+            # the last one before the kill.
+            back = next((r["stamp_s"] - at for r in after
+                         if b and r["stamp_s"] > at + 2 and r["estimate_rmse"] != b["estimate_rmse"]
+                         and r["estimate_rmse"] <= b["estimate_rmse"] + 1e-6), None)
         elif "coordinator" in node:
-            ok = lambda r: b and r["stamp_s"] > at + 2 and r["coverage"] >= 0.95 * b["coverage"]
+            # The restarted coordinator's metrics, its coverage recovered from the history.
+            back = next((r["stamp_s"] - at for r in after
+                         if b and r["stamp_s"] > at + 2 and r["coverage"] >= 0.95 * b["coverage"]),
+                        None)
         else:
             # The restarted world's first sample: the ASV idleness falls again.
-            ok = lambda r: False
-        back = next((r["stamp_s"] - at for r in after if ok(r)), None)
-        if "world" in node:
             back = next((q["stamp_s"] - at for p, q in zip(after, after[1:])
                          if q["stamp_s"] > at + 2 and q["mean_asv_idleness"] < p["mean_asv_idleness"]),
                         None)
@@ -230,7 +236,10 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     last = csv[-1]
     h = json.loads(subprocess.run(
         [str(EXE), "simulate", "--episodes", "1", "--steps", str(events), "--seed", "10000",
-         "--json"], capture_output=True, text=True, check=True).stdout)
+         "--json", "-p", "estimator:estimator:=miopic"],
+        capture_output=True, text=True, check=True).stdout)
+    # The random planners do not read the estimate: coverage and idleness are the same
+    # whatever the estimator, and the headless miopic map is fast.
     d = max(abs(last["coverage"] - h["coverage_final"]),
             abs(last["mean_total_idleness"] - h["total_idleness_mean_final"]),
             abs(last["mean_asv_idleness"] - h["asv_idleness_mean_final"]))
@@ -276,13 +285,15 @@ def table(rows):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--parts", default="link,crash,order,soak,fuzz")
+    ap.add_argument("--parts", default="link,crash,order,soak,fuzz",
+                    help="comma-separated parts to run; 'none' runs nothing and prints (or, with "
+                         "--readme, writes) the table of the parts run before")
     ap.add_argument("--soak", type=float, default=3600, help="soak seconds (miopic)")
     ap.add_argument("--vae-soak", type=float, default=600, help="soak seconds with the VAE")
     ap.add_argument("--fuzz-runs", type=int, default=1_000_000)
     ap.add_argument("--readme", action="store_true", help="write the table into README.md")
     a = ap.parse_args()
-    parts = a.parts.split(",")
+    parts = [p for p in a.parts.split(",") if p and p != "none"]
     # Each part's rows are kept, so that parts run at different times make one table.
     store = ROOT / "target" / "reliability"
     store.mkdir(parents=True, exist_ok=True)
