@@ -333,7 +333,7 @@ def main():
         if start not in text:
             sys.exit("README.md has no reliability markers")
         body = (f"{start}\nMeasured by `scripts/reliability` on {', '.join(sorted(dates))} "
-                f"({os.cpu_count()} cores):\n\n{t}\n")
+                f"({os.cpu_count()} cores):\n\n{t}\n\n")
         text = text[: text.index(start)] + body + text[text.index(end):]
         readme.write_text(text)
 
