@@ -211,13 +211,9 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let mut poses: BTreeMap<AgentId, VehiclePose> = BTreeMap::new();
     let mut out = Vec::new();
     tracing::info!(node = %name, lockstep, asvs = roster.asvs, drones = roster.drones, "coordinator ready");
-    // Lockstep: the last state answered and its stamped maps.
-    type Answer = (
-        Stamp,
-        hetpatrol_msgs::sensor_msgs::Image,
-        hetpatrol_msgs::sensor_msgs::Image,
-    );
-    let mut answered: Option<Answer> = None;
+    // Lockstep: the last state answered. The maps change only when the next state is
+    // taken, so a repeat is rebuilt from them rather than kept.
+    let mut answered: Option<Stamp> = None;
     inputs.run(&setup.shutdown, |item| {
         let mut key: Option<(AgentId, u32)> = None;
         // Which topic a refusal by the core is about.
@@ -264,11 +260,10 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             Incoming::Msg(In::Time(TimeMsg::Tick(m))) => match cv::watermarks_from_msg(&m) {
                 // The world repeats a state it still waits on: our maps of it go again,
                 // unchanged (the metrics do not: they are a record, once per state).
-                Ok(w) if answered.as_ref().is_some_and(|(s, ..)| *s == w.stamp) => {
-                    if let Some((_, total, asv)) = &answered {
-                        total_image.publish(total.clone());
-                        asv_image.publish(asv.clone());
-                    }
+                Ok(w) if answered == Some(w.stamp) => {
+                    let idl = core.idleness();
+                    total_image.publish(cv::field_image(&map, idl.total(), w.stamp));
+                    asv_image.publish(cv::field_image(&map, idl.asv(), w.stamp));
                 }
                 Ok(w) => core.handle(CoordinatorInput::Tick(&w), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
@@ -305,14 +300,10 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                 CoordinatorOutput::Idleness(stamp) => {
                     let idl = core.idleness();
                     // The stamped total first: the world waits for it.
-                    let (total, asv) = (
-                        cv::field_image(&map, idl.total(), stamp),
-                        cv::field_image(&map, idl.asv(), stamp),
-                    );
-                    total_image.publish(total.clone());
-                    asv_image.publish(asv.clone());
+                    total_image.publish(cv::field_image(&map, idl.total(), stamp));
+                    asv_image.publish(cv::field_image(&map, idl.asv(), stamp));
                     if lockstep {
-                        answered = Some((stamp, total, asv));
+                        answered = Some(stamp);
                     }
                     asv_array.publish(cv::grid_array(&map, idl.asv()));
                     total_array.publish(cv::grid_array(&map, idl.total()));

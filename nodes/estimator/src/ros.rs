@@ -169,8 +169,9 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let mut poses: BTreeMap<AgentId, VehiclePose> = BTreeMap::new();
     let mut out = Vec::new();
     tracing::info!(node = %name, estimator = %core.estimator_name(), lockstep, asvs = roster.asvs, drones = roster.drones, "estimator ready");
-    // Lockstep: the last state estimated and its stamped image.
-    let mut answered: Option<(Stamp, hetpatrol_msgs::sensor_msgs::Image)> = None;
+    // Lockstep: the last state estimated. Until the next is taken, `core.estimate()` is its
+    // estimate, so a repeat is rebuilt from it rather than kept.
+    let mut answered: Option<Stamp> = None;
     inputs.run(&setup.shutdown, |item| {
         // Which topic a refusal by the core is about.
         let mut from: &str = "(clock)";
@@ -201,10 +202,8 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                 match cv::watermarks_from_msg(&m) {
                     // The world repeats a state it still waits on: our answer may not have
                     // reached it (or the coordinator), so it goes again, unchanged.
-                    Ok(w) if answered.as_ref().is_some_and(|(s, _)| *s == w.stamp) => {
-                        if let Some((_, img)) = &answered {
-                            image.publish(img.clone());
-                        }
+                    Ok(w) if answered == Some(w.stamp) => {
+                        image.publish(cv::field_image(&map, &core.estimate().mean, w.stamp));
                     }
                     Ok(w) => core.handle(EstimatorInput::Tick(&w), &mut out),
                     Err(r) => rejects.refuse(&name, from, &r),
@@ -236,10 +235,9 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                 EstimatorOutput::Estimate(stamp) => {
                     let e = core.estimate();
                     // The stamped image first: the world and the coordinator wait for it.
-                    let img = cv::field_image(&map, &e.mean, stamp);
-                    image.publish(img.clone());
+                    image.publish(cv::field_image(&map, &e.mean, stamp));
                     if lockstep {
-                        answered = Some((stamp, img));
+                        answered = Some(stamp);
                     }
                     array.publish(cv::grid_array(&map, &e.mean));
                     if let Some(s) = &e.std {
