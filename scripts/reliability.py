@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -113,8 +114,6 @@ def crash_run(work: Path, rows):
         if len(f) >= 5 and f[0] == "node" and f[3] == "pid":
             pids[f"{f[1]} {f[2]}"] = int(f[4])
 
-    import threading
-
     def killer():
         for node, at in kills:
             while time.time() - t0 < at:
@@ -212,7 +211,7 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "HETPATROL_LOG": "warn"})
         t0, samples, err = time.time(), [], []
-        reader = __import__("threading").Thread(target=lambda: err.extend(p.stderr))
+        reader = threading.Thread(target=lambda: err.extend(p.stderr))
         reader.start()
         while p.poll() is None:
             time.sleep(0.5)

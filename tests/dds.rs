@@ -871,38 +871,6 @@ fn a_free_running_estimator_takes_a_real_vehicles_samples() {
     est_thread.join().unwrap().unwrap();
 }
 
-/// One row of the launch CSV.
-#[derive(Debug)]
-struct Row {
-    stamp_s: f64,
-    coverage: f64,
-    estimate_rmse: f64,
-    asvs_online: u32,
-}
-
-fn csv_rows(text: &str) -> Vec<Row> {
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (t, c, r, a) = (
-        col("stamp_s"),
-        col("coverage"),
-        col("estimate_rmse"),
-        col("asvs_online"),
-    );
-    lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            Row {
-                stamp_s: f[t].parse().unwrap(),
-                coverage: f[c].parse().unwrap(),
-                estimate_rmse: f[r].parse().unwrap(),
-                asvs_online: f[a].parse().unwrap(),
-            }
-        })
-        .collect()
-}
-
 #[test]
 fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
     // A wall-time fleet on a pond, one process per node, restarting the dead after 5 s.
@@ -910,8 +878,7 @@ fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
     // on, the coordinator must drop the ASV within vehicle_timeout_s and count it again once
     // it is back, and the restarted estimator and coordinator must carry on from the data
     // published before them instead of starting from an empty lake.
-    use std::io::{BufRead, BufReader};
-    use std::process::{Command, Stdio};
+    use std::process::Command;
     let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
     let dir = crate::util::tmp_dir("faults");
     let csv = dir.join("faults.csv");
@@ -946,53 +913,16 @@ fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
     {
         args.extend(["-p".to_owned(), o]);
     }
-    let mut launch = Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
-        .args(&args)
-        .env("HETPATROL_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    // "node <ns> <name> pid <pid>[ (restart k)]" lines: the latest pid of each node.
-    let pids = Arc::new(std::sync::Mutex::new(std::collections::BTreeMap::<
-        String,
-        u32,
-    >::new()));
-    let reader = {
-        let pids = pids.clone();
-        let out = launch.stdout.take().unwrap();
-        std::thread::spawn(move || {
-            let mut lines = Vec::new();
-            for l in BufReader::new(out).lines().map_while(Result::ok) {
-                let f: Vec<&str> = l.split_whitespace().collect();
-                if f.len() >= 5 && f[0] == "node" && f[3] == "pid" {
-                    let key = format!("{} {}", f[1], f[2]);
-                    pids.lock().unwrap().insert(key, f[4].parse().unwrap());
-                }
-                lines.push(l);
-            }
-            lines
-        })
-    };
     // Times are wall-clock Unix seconds, the CSV's `stamp_s` in wall time.
-    let t0 = Instant::now();
-    let kill = |node: &str, at_s: f64| -> f64 {
-        while t0.elapsed().as_secs_f64() < at_s {
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        let pid = pids.lock().unwrap()[node];
-        let ok = Command::new("kill")
-            .args(["-9", &pid.to_string()])
-            .status()
-            .unwrap();
-        assert!(ok.success(), "kill -9 {pid} ({node})");
-        hetpatrol_shell::wall_stamp().as_secs_f64()
-    };
-    let asv_killed = kill("/asv_1 asv", 10.0);
-    let est_killed = kill("/ estimator", 20.0);
-    let coord_killed = kill("/ coordinator", 30.0);
-    let status = launch.wait().unwrap();
-    let stdout = reader.join().unwrap();
+    let launch = crate::util::Supervised::spawn(
+        Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
+            .args(&args)
+            .env("HETPATROL_LOG", "warn"),
+    );
+    let asv_killed = launch.kill_at("/asv_1 asv", 10.0);
+    let est_killed = launch.kill_at("/ estimator", 20.0);
+    let coord_killed = launch.kill_at("/ coordinator", 30.0);
+    let (status, stdout, _) = launch.finish();
     assert!(status.success(), "launch: {stdout:?}");
     for node in ["/asv_1 asv", "/ estimator", "/ coordinator"] {
         assert!(
@@ -1002,8 +932,8 @@ fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
             "{node} was not restarted: {stdout:?}"
         );
     }
-    let rows = csv_rows(&std::fs::read_to_string(&csv).unwrap());
-    let between = |a: f64, b: f64| -> Vec<&Row> {
+    let rows = crate::util::metrics_rows(&std::fs::read_to_string(&csv).unwrap());
+    let between = |a: f64, b: f64| -> Vec<&crate::util::MetricsRow> {
         rows.iter()
             .filter(|r| r.stamp_s >= a && r.stamp_s < b)
             .collect()

@@ -84,9 +84,10 @@ fn nothing_is_lost_across_loss_duplication_reordering_and_a_30_s_partition() {
         assert!(l["published"].as_u64().unwrap() >= 20, "{l}");
     }
     // The partition cut the vehicles off: the shore counted none online during it.
-    let csv = std::fs::read_to_string(r["csv"].as_str().unwrap()).unwrap();
+    let rows =
+        crate::util::metrics_rows(&std::fs::read_to_string(r["csv"].as_str().unwrap()).unwrap());
     let (down, up) = (unix_of(&stdout, "25.0"), unix_of(&stdout, "55.0"));
-    let cut: Vec<u32> = online_between(&csv, down + 4.0, up)
+    let cut: Vec<u32> = online_between(&rows, down + 4.0, up)
         .into_iter()
         .map(|(a, _)| a)
         .collect();
@@ -118,16 +119,11 @@ fn unix_of(stdout: &str, at: &str) -> f64 {
         .unwrap()
 }
 
-/// `(asvs_online, drones_online)` of the CSV rows stamped in `a..b` (unix seconds).
-fn online_between(csv: &str, a: f64, b: f64) -> Vec<(u32, u32)> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (t, asvs, drones) = (col("stamp_s"), col("asvs_online"), col("drones_online"));
-    lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|f| (a..b).contains(&f[t].parse::<f64>().unwrap()))
-        .map(|f| (f[asvs].parse().unwrap(), f[drones].parse().unwrap()))
+/// `(asvs_online, drones_online)` of the rows stamped in `a..b` (unix seconds).
+fn online_between(rows: &[crate::util::MetricsRow], a: f64, b: f64) -> Vec<(u32, u32)> {
+    rows.iter()
+        .filter(|r| (a..b).contains(&r.stamp_s))
+        .map(|r| (r.asvs_online, r.drones_online))
         .collect()
 }
 
@@ -136,8 +132,6 @@ fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
     // kill -9 the drone's node at 10 s and the world at 20 s of a 40 s wall-time mission,
     // each restarted after 2 s: the drone is counted again, samples flow again from the
     // restarted world, and the mission still ends on time.
-    use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
     let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
     let dir = crate::util::tmp_dir("restart");
     let csv = dir.join("restart.csv");
@@ -161,50 +155,10 @@ fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
     {
         cmd.args(["-p", &o]);
     }
-    let t0 = std::time::Instant::now();
-    let mut launch = cmd
-        .env("HETPATROL_LOG", "warn")
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let out = BufReader::new(launch.stdout.take().unwrap());
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    let reader = std::thread::spawn(move || {
-        for l in out.lines().map_while(Result::ok) {
-            let _ = tx.send(l);
-        }
-    });
-    let mut lines = Vec::new();
-    let pid_of = |node: &str, lines: &mut Vec<String>| -> u32 {
-        loop {
-            if let Some(p) = lines.iter().rev().find_map(|l: &String| {
-                let f: Vec<&str> = l.split_whitespace().collect();
-                (f.len() >= 5 && format!("{} {}", f[1], f[2]) == node && f[3] == "pid")
-                    .then(|| f[4].parse().unwrap())
-            }) {
-                return p;
-            }
-            lines.push(rx.recv().unwrap());
-        }
-    };
-    let kill = |node: &str, at_s: f64, lines: &mut Vec<String>| -> f64 {
-        let pid = pid_of(node, lines);
-        while t0.elapsed().as_secs_f64() < at_s {
-            std::thread::sleep(std::time::Duration::from_millis(50));
-        }
-        let ok = Command::new("kill")
-            .args(["-9", &pid.to_string()])
-            .status()
-            .unwrap();
-        assert!(ok.success(), "kill -9 {pid} ({node})");
-        hetpatrol_shell::wall_stamp().as_secs_f64()
-    };
-    let drone_killed = kill("/drone_0 drone_camera", 10.0, &mut lines);
-    let world_killed = kill("/ world_sim", 20.0, &mut lines);
-    let status = launch.wait().unwrap();
-    let wall = t0.elapsed().as_secs_f64();
-    reader.join().unwrap();
-    lines.extend(rx.try_iter());
+    let launch = crate::util::Supervised::spawn(cmd.env("HETPATROL_LOG", "warn"));
+    let drone_killed = launch.kill_at("/drone_0 drone_camera", 10.0);
+    let world_killed = launch.kill_at("/ world_sim", 20.0);
+    let (status, lines, wall) = launch.finish();
     assert!(status.success(), "{lines:?}");
     for node in ["/drone_0 drone_camera", "/ world_sim"] {
         assert!(
@@ -216,34 +170,20 @@ fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
     }
     // The restarted world ran what was left of the 40 s, not 40 s more.
     assert!(wall < 40.0 + 15.0, "{wall} s");
-    let text = std::fs::read_to_string(&csv).unwrap();
-    let online = online_between(&text, drone_killed + 2.0 + 4.0, world_killed);
+    let rows = crate::util::metrics_rows(&std::fs::read_to_string(&csv).unwrap());
+    let online = online_between(&rows, drone_killed + 2.0 + 4.0, world_killed);
     assert!(
         !online.is_empty() && online.iter().all(|&(a, d)| (a, d) == (4, 1)),
         "the drone is back: {online:?}"
     );
     // Samples flow again from the restarted world: ASV idleness falls somewhere after it.
-    let idleness = column_between(
-        &text,
-        "mean_asv_idleness",
-        world_killed + 2.0,
-        world_killed + 15.0,
-    );
+    let idleness: Vec<f64> = rows
+        .iter()
+        .filter(|r| (world_killed + 2.0..world_killed + 15.0).contains(&r.stamp_s))
+        .map(|r| r.mean_asv_idleness)
+        .collect();
     assert!(
         idleness.windows(2).any(|w| w[1] < w[0]),
         "no sample after the world's restart: {idleness:?}"
     );
-}
-
-/// Column `name` of the CSV rows stamped in `a..b` (unix seconds).
-fn column_between(csv: &str, name: &str, a: f64, b: f64) -> Vec<f64> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let (t, c) = (col("stamp_s"), col(name));
-    lines
-        .map(|l| l.split(',').collect::<Vec<_>>())
-        .filter(|f| (a..b).contains(&f[t].parse::<f64>().unwrap()))
-        .map(|f| f[c].parse().unwrap())
-        .collect()
 }

@@ -121,3 +121,123 @@ pub fn pond_params(
         "world_sim:asv_speed_mps:=2.0".to_owned(),
     ]
 }
+
+/// One row of a launch's metrics CSV: the columns the fault tests read.
+#[derive(Clone, Debug)]
+pub struct MetricsRow {
+    /// Stamp (unix seconds in wall time).
+    pub stamp_s: f64,
+    /// Fraction of water visited.
+    pub coverage: f64,
+    /// Mean ASV idleness.
+    pub mean_asv_idleness: f64,
+    /// RMSE of the estimate against the truth.
+    pub estimate_rmse: f64,
+    /// ASVs the coordinator counts online.
+    pub asvs_online: u32,
+    /// Drones the coordinator counts online.
+    pub drones_online: u32,
+}
+
+/// The rows of a launch's metrics CSV (`--csv`), by column name.
+pub fn metrics_rows(text: &str) -> Vec<MetricsRow> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("a CSV header").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header:?}"))
+    };
+    let (t, c, i, r, a, d) = (
+        col("stamp_s"),
+        col("coverage"),
+        col("mean_asv_idleness"),
+        col("estimate_rmse"),
+        col("asvs_online"),
+        col("drones_online"),
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |k: usize| -> f64 { f[k].parse().expect("a number") };
+            MetricsRow {
+                stamp_s: num(t),
+                coverage: num(c),
+                mean_asv_idleness: num(i),
+                estimate_rmse: num(r),
+                asvs_online: f[a].parse().expect("a count"),
+                drones_online: f[d].parse().expect("a count"),
+            }
+        })
+        .collect()
+}
+
+/// A `hetpatrol launch --processes` run whose `node <ns> <name> pid <pid>` lines are
+/// followed, so that a test can `kill -9` a node by name (`"/asv_1 asv"`) at a given time.
+pub struct Supervised {
+    child: std::process::Child,
+    pids: Arc<std::sync::Mutex<std::collections::BTreeMap<String, u32>>>,
+    reader: std::thread::JoinHandle<Vec<String>>,
+    t0: std::time::Instant,
+}
+
+impl Supervised {
+    /// Starts `cmd` (a launch) with its stdout read here.
+    pub fn spawn(cmd: &mut Command) -> Supervised {
+        use std::io::{BufRead, BufReader};
+        let t0 = std::time::Instant::now();
+        let mut child = cmd
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .expect("start the launch");
+        let pids = Arc::new(std::sync::Mutex::new(std::collections::BTreeMap::new()));
+        let out = child.stdout.take().expect("its stdout");
+        let reader = {
+            let pids = pids.clone();
+            std::thread::spawn(move || {
+                let mut lines = Vec::new();
+                for l in BufReader::new(out).lines().map_while(Result::ok) {
+                    let f: Vec<&str> = l.split_whitespace().collect();
+                    if f.len() >= 5 && f[0] == "node" && f[3] == "pid" {
+                        if let Ok(pid) = f[4].parse::<u32>() {
+                            let mut m = pids.lock().unwrap_or_else(|p| p.into_inner());
+                            m.insert(format!("{} {}", f[1], f[2]), pid);
+                        }
+                    }
+                    lines.push(l);
+                }
+                lines
+            })
+        };
+        Supervised {
+            child,
+            pids,
+            reader,
+            t0,
+        }
+    }
+
+    /// Waits until `at_s` seconds after the start, then kills the latest process of `node`
+    /// with SIGKILL; returns the wall-clock Unix time of the kill.
+    pub fn kill_at(&self, node: &str, at_s: f64) -> f64 {
+        while self.t0.elapsed().as_secs_f64() < at_s {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let pid = self.pids.lock().unwrap_or_else(|p| p.into_inner())[node];
+        let ok = Command::new("kill")
+            .args(["-9", &pid.to_string()])
+            .status()
+            .expect("run kill");
+        assert!(ok.success(), "kill -9 {pid} ({node})");
+        hetpatrol_shell::wall_stamp().as_secs_f64()
+    }
+
+    /// Waits for the launch's end: its status, its stdout lines and its wall seconds.
+    pub fn finish(mut self) -> (std::process::ExitStatus, Vec<String>, f64) {
+        let status = self.child.wait().expect("wait for the launch");
+        let wall = self.t0.elapsed().as_secs_f64();
+        let lines = self.reader.join().expect("the stdout reader");
+        (status, lines, wall)
+    }
+}
