@@ -137,7 +137,7 @@ played!(
     GROUND_TRUTH,
     LOCKSTEP_TICK,
     TF,
-    FLEET_CLAIMS,
+    CLAIM,
     POSE,
     FIX,
     WATER_SAMPLE,
@@ -452,7 +452,7 @@ fn due(m: &Played) -> Option<Due> {
             .map(|t| cv::stamp_of(t.header.stamp))
             .max()
             .map(Due::Stamped)
-    } else if name == topics::FLEET_CLAIMS.name {
+    } else if name.rsplit('/').next() == Some(topics::CLAIM.name) {
         let c: GoalClaim = wire::decode(&m.cdr).ok()?;
         Some(Due::Stamped(cv::stamp_of(c.header.stamp)))
     } else {

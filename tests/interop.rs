@@ -208,7 +208,7 @@ fn a_recorded_run_decodes_in_mcap_ros2_with_the_final_estimate() {
         "/idleness/asv/grid",
         "/idleness/total/image",
         "/fleet/metrics",
-        "/fleet/claims",
+        "/asv_0/claim",
         "/diagnostics",
         "/asv_0/pose",
         "/asv_0/fix",

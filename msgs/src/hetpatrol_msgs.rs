@@ -120,7 +120,7 @@ pub struct FleetMetrics {
     pub estimate_w_rmse: f32,
 }
 
-/// A planner's current goal and the reward it promises, on `/fleet/claims`.
+/// A planner's current goal and the reward it promises, on its vehicle's `<ns>/claim`.
 ///
 /// Mirrors `hetpatrol_msgs/msg/GoalClaim.msg`. Every planner publishes one when it decides and
 /// republishes it every second, so the claim doubles as the planner's heartbeat.

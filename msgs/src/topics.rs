@@ -22,7 +22,6 @@ per-vehicle names. This module is the one owner of topic names: nodes name a top
 | `/idleness/asv/grid` | `nav_msgs/OccupancyGrid` | coordinator | map |
 | `/idleness/total/grid` | `nav_msgs/OccupancyGrid` | coordinator | map |
 | `/fleet/metrics` | `hetpatrol_msgs/FleetMetrics` | coordinator | map |
-| `/fleet/claims` | `hetpatrol_msgs/GoalClaim` | every planner (goal, promised reward; 1 s heartbeat) | command |
 | `/diagnostics` | `diagnostic_msgs/DiagnosticArray` | every node, once a second | event |
 | `/fleet/markers` | `visualization_msgs/MarkerArray` | monitor: vehicles, labels, trails, camera squares, goals | map |
 | `<vehicle>/pose` | `geometry_msgs/PoseStamped` | vehicle | sensor |
@@ -33,6 +32,7 @@ per-vehicle names. This module is the one owner of topic names: nodes name a top
 | `<vehicle>/goal` | `geometry_msgs/PoseStamped` | planner: its goal in `map` | command |
 | `<vehicle>/path` | `nav_msgs/Path` | monitor: the vehicle's track | map |
 | `<vehicle>/goal/fix` | `sensor_msgs/NavSatFix` | planner: the same goal in WGS-84, for autopilots that take lat/lon | command |
+| `<vehicle>/claim` | `hetpatrol_msgs/GoalClaim` | planner: its goal and promised reward for the fleet (1 s heartbeat) | command |
 | `<vehicle>/reward` | `hetpatrol_msgs/AgentReward` | coordinator | event |
 | `<vehicle>/mavros/global_position/global` | `sensor_msgs/NavSatFix` | MAVROS (bridge input) | sensor best effort |
 | `<vehicle>/mavros/setpoint_raw/global` | `mavros_msgs/GlobalPositionTarget` | MAVROS bridge (its output) | command |
@@ -188,8 +188,8 @@ pub enum QosClass {
     /// volatile, keep last 64.
     SensorBestEffort,
     /// Goals and claims: reliable, transient local, keep last 1 on the publisher (a late
-    /// joiner gets each vehicle's latest). Subscribers keep more: on `/fleet/claims` many
-    /// vehicles share one topic, and no vehicle's claim may push out another's.
+    /// joiner gets each vehicle's latest). Subscribers keep more, so that a node that takes
+    /// its input late still sees every state's claim in lockstep.
     Command,
     /// Per-event notices (rewards): reliable, volatile, keep last 16.
     Event,
@@ -457,10 +457,6 @@ pub const TOTAL_IDLENESS_GRID: Topic<OccupancyGrid> =
 /// Fleet metrics after every event ([`FleetMetrics`]). Published by the coordinator.
 pub const FLEET_METRICS: Topic<FleetMetrics> = Topic::global("/fleet/metrics", QosClass::Map);
 
-/// Every planner's goal and promised reward ([`GoalClaim`]), republished every second as its
-/// heartbeat.
-pub const FLEET_CLAIMS: Topic<GoalClaim> = Topic::global("/fleet/claims", QosClass::Command);
-
 /// The fleet for rviz2: every vehicle's shape, label, trail, camera square and goal
 /// (`hetpatrol_monitor::markers`), from the monitor about once a second.
 pub const MARKERS: Topic<MarkerArray> = Topic::global("/fleet/markers", QosClass::Map);
@@ -498,6 +494,12 @@ pub const PATH: Topic<Path> = vehicle("path", QosClass::Map);
 /// The same goal in WGS-84 (`/asv_0/goal/fix`), for autopilots that take latitude/longitude.
 pub const GOAL_FIX: Topic<NavSatFix> = vehicle("goal/fix", QosClass::Command);
 
+/// A planner's goal and promised reward for the fleet (`/asv_0/claim`, [`GoalClaim`]), on
+/// every decision and again every second as its heartbeat. Each vehicle has its own topic,
+/// which every other planner, the world and the coordinator read: a planner never reads the
+/// topic it writes.
+pub const CLAIM: Topic<GoalClaim> = vehicle("claim", QosClass::Command);
+
 /// Rewards credited to one vehicle (`/asv_0/reward`). Published by the coordinator.
 pub const REWARD: Topic<AgentReward> = vehicle("reward", QosClass::Event);
 
@@ -530,7 +532,6 @@ pub const ALL: &[TopicSpec] = &[
     ASV_IDLENESS_GRID.spec(),
     TOTAL_IDLENESS_GRID.spec(),
     FLEET_METRICS.spec(),
-    FLEET_CLAIMS.spec(),
     DIAGNOSTICS.spec(),
     MARKERS.spec(),
     POSE.spec(),
@@ -541,6 +542,7 @@ pub const ALL: &[TopicSpec] = &[
     GOAL.spec(),
     PATH.spec(),
     GOAL_FIX.spec(),
+    CLAIM.spec(),
     REWARD.spec(),
     MAVROS_GLOBAL_POSITION.spec(),
     MAVROS_SETPOINT_GLOBAL.spec(),
@@ -704,12 +706,6 @@ mod tests {
                 Q::Map,
             ),
             (
-                "/fleet/claims",
-                "hetpatrol_msgs/msg/GoalClaim",
-                S::Global,
-                Q::Command,
-            ),
-            (
                 "/diagnostics",
                 "diagnostic_msgs/msg/DiagnosticArray",
                 S::Global,
@@ -756,6 +752,12 @@ mod tests {
             (
                 "goal/fix",
                 "sensor_msgs/msg/NavSatFix",
+                S::Vehicle,
+                Q::Command,
+            ),
+            (
+                "claim",
+                "hetpatrol_msgs/msg/GoalClaim",
                 S::Vehicle,
                 Q::Command,
             ),

@@ -400,7 +400,7 @@ impl HeadlessBus {
                 self.world.handle(WorldInput::Claim(c), &mut self.world_out);
                 self.coordinator
                     .handle(CoordinatorInput::Claim(&c), &mut self.coord_out);
-                // Every planner hears it (its own ignores it), as over `/fleet/claims`.
+                // Every planner hears it (its own ignores it), as over the vehicles' `claim` topics.
                 for a in &mut self.asvs {
                     a.handle(AsvInput::Claim(&c), &mut self.asv_out);
                 }

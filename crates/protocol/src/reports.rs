@@ -6,7 +6,7 @@
 //! | [`SampleReport`] | `/asv_k/water_sample` | the ASV's probe |
 //! | [`SnapshotReport`] | `/drone_k/capture` (raw), `/drone_k/snapshot` (filtered) | the drone's camera, its camera node |
 //! | [`Goal`] | `<ns>/goal` | the vehicle's planner |
-//! | [`Claim`] | `/fleet/claims` | every planner: its goal and promised reward, also its heartbeat |
+//! | [`Claim`] | `<vehicle>/claim` | every planner: its goal and promised reward, also its heartbeat |
 //! | [`Watermarks`] | `/lockstep/tick` | the world in lockstep mode only |
 use hetpatrol_grid::{Cell, Enu, GridMap, NoiseKind, Patch, Sample};
 

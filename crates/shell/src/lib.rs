@@ -58,7 +58,7 @@ pub use runtime::{
     Shutdown, Traffic,
 };
 pub use services::{Notes, Services};
-pub use vehicle::{FleetTime, TimeMsg, VehicleIn, VehicleMsg, VehicleOut, VehicleUpdate};
+pub use vehicle::{ClaimsIn, FleetTime, TimeMsg, VehicleIn, VehicleMsg, VehicleOut, VehicleUpdate};
 
 pub use ros2_client;
 

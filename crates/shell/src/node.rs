@@ -2,6 +2,7 @@
 A node: its setup from the command line, and the DDS entities it creates from the typed
 topics of `hetpatrol_msgs::topics`.
 */
+use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
 use hetpatrol_msgs::topics::{Scope, Topic};
@@ -183,6 +184,8 @@ impl NodeSetup {
             traffic: Traffic::default(),
             lockstep: self.lockstep(),
             sim_time: self.use_sim_time(),
+            published: BTreeSet::new(),
+            read_reliably: BTreeSet::new(),
         })
     }
 }
@@ -214,6 +217,9 @@ pub struct RosNode {
     traffic: Traffic,
     lockstep: bool,
     sim_time: bool,
+    /// Topics this node publishes, and those it reads reliably (full names).
+    published: BTreeSet<String>,
+    read_reliably: BTreeSet<String>,
 }
 
 impl RosNode {
@@ -289,14 +295,25 @@ impl RosNode {
     /// A publisher on `topic` (for vehicle topics, in `agent`'s namespace, or the node's own
     /// when `None`) with the topic's QoS.
     ///
+    /// A node that also reads the topic must publish before it subscribes (see
+    /// [`RosNode::subscription_with`]).
+    ///
     /// # Errors
-    /// [`Error::Dds`].
+    /// [`Error::Dds`]; [`Error::Setup`] when the node already reads the topic reliably.
     pub fn publisher<T: RosType + Serialize>(
         &mut self,
         topic: &Topic<T>,
         agent: Option<&str>,
     ) -> Result<Out<T>, Error> {
         let full = self.topic_name(topic, agent)?;
+        if self.read_reliably.contains(&full) {
+            return Err(Error::Setup(format!(
+                "{}: publishes {full} after reading it reliably; its own reader could hold \
+                 back its writer (publish first)",
+                self.name
+            )));
+        }
+        self.published.insert(full.clone());
         let qos = qos::for_class(topic.qos);
         let t = self.topic::<T>(&full, &qos)?;
         let publisher = self
@@ -328,15 +345,31 @@ impl RosNode {
 
     /// [`RosNode::subscription`] with an explicit QoS (to match a known publisher).
     ///
+    /// On a topic the node itself publishes, the reader is best effort. RustDDS 0.15.1 matches
+    /// a writer with the readers of its own participant, and now and then such a reader never
+    /// acknowledges: the writer then holds every sample as unacknowledged and, after 8,192,
+    /// refuses to write (measured: about one start in two). A best-effort reader is left out of
+    /// the writer's acknowledgements. The node never hears its own samples anyway, so only the
+    /// other publishers' samples lose their repair, which suits the topics where this happens
+    /// (`/tf` of external vehicles, `/diagnostics`): each sample replaces the last.
+    ///
     /// # Errors
     /// [`Error::Dds`].
     pub fn subscription_with<T: RosType + DeserializeOwned + 'static>(
         &mut self,
         topic: &Topic<T>,
         agent: Option<&str>,
-        qos: QosProfile,
+        mut qos: QosProfile,
     ) -> Result<In<T>, Error> {
         let full = self.topic_name(topic, agent)?;
+        if self.published.contains(&full) {
+            qos = qos.reliability_best_effort();
+        } else if matches!(
+            qos.reliability,
+            ros2_client::qos::Reliability::Reliable { .. }
+        ) {
+            self.read_reliably.insert(full.clone());
+        }
         let t = self.topic::<T>(&full, &qos)?;
         let subscription = self
             .node

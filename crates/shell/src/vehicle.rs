@@ -17,7 +17,7 @@ use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::sensor_msgs::NavSatFix;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, Bridge, Claim, Goal, Reject, Stamp, VehiclePose};
+use hetpatrol_protocol::{AgentId, Bridge, Claim, Goal, Reject, RejectKind, Stamp, VehiclePose};
 
 use crate::{convert as cv, qos, Error, In, Inputs, Out, RosNode};
 
@@ -51,7 +51,7 @@ impl VehicleOut {
             georef,
             goal: node.publisher(&topics::GOAL, Some(&id))?,
             goal_fix: node.publisher(&topics::GOAL_FIX, Some(&id))?,
-            claims: node.publisher(&topics::FLEET_CLAIMS, None)?,
+            claims: node.publisher(&topics::CLAIM, Some(&id))?,
             tf: if bridged {
                 Some(node.publisher(&topics::TF, None)?)
             } else {
@@ -84,7 +84,7 @@ impl VehicleOut {
         }
     }
 
-    /// Publishes a claim to the fleet.
+    /// Publishes a claim to the fleet, on the vehicle's own `<ns>/claim`.
     pub fn claim(&self, c: &Claim) {
         self.claims.publish(cv::claim_msg(&self.georef, c));
     }
@@ -100,6 +100,73 @@ impl VehicleOut {
         if let Some(fix) = &self.fix {
             fix.publish(cv::fix_msg(&self.georef, p));
         }
+    }
+}
+
+/// The fleet's claims as a node reads them: one `<ns>/claim` subscription per vehicle of the
+/// roster but the node's own. Each planner publishes on a topic of its own and never reads it:
+/// a node that read the topic it wrote would share it with its own reader (see
+/// [`RosNode::subscription_with`]).
+pub struct ClaimsIn {
+    subs: Vec<(AgentId, In<GoalClaim>)>,
+}
+
+impl ClaimsIn {
+    /// Subscriptions to the claims of every agent of `agents` but `own`.
+    ///
+    /// # Errors
+    /// [`Error::Dds`].
+    pub fn new(
+        node: &mut RosNode,
+        agents: impl IntoIterator<Item = AgentId>,
+        own: Option<AgentId>,
+    ) -> Result<ClaimsIn, Error> {
+        let subs = agents
+            .into_iter()
+            .filter(|a| Some(*a) != own)
+            .map(|a| Ok((a, node.subscription(&topics::CLAIM, Some(&a.to_string()))?)))
+            .collect::<Result<_, Error>>()?;
+        Ok(ClaimsIn { subs })
+    }
+
+    /// Adds these inputs to a node's, mapped by `f` with the agent whose topic it came on.
+    pub fn add_to<'a, I: 'a>(
+        &'a self,
+        inputs: &mut Inputs<'a, I>,
+        f: impl Fn(AgentId, GoalClaim) -> I + Copy + 'a,
+    ) {
+        for (a, s) in &self.subs {
+            let a = *a;
+            inputs.add(s, move |m| f(a, m));
+        }
+    }
+
+    /// The claim topic of `agent`, for reject counters.
+    pub fn topic_of(&self, agent: AgentId) -> &str {
+        self.subs
+            .iter()
+            .find(|(a, _)| *a == agent)
+            .map_or(topics::CLAIM.name, |(_, s)| s.topic())
+    }
+
+    /// The claim `m`, which came on `agent`'s topic, in core terms.
+    ///
+    /// # Errors
+    /// The message's faults; a claim naming another vehicle than its topic's.
+    pub fn convert(
+        &self,
+        georef: &Georeference,
+        agent: AgentId,
+        m: &GoalClaim,
+    ) -> Result<Claim, Reject> {
+        let c = cv::claim_from_msg(georef, m)?;
+        if c.agent != agent {
+            return Err(Reject::new(
+                RejectKind::UnknownAgent,
+                format!("a claim of {} on {agent}'s claim topic", c.agent),
+            ));
+        }
+        Ok(c)
     }
 }
 

@@ -3,13 +3,13 @@
 //! | direction | topic | type | QoS |
 //! |---|---|---|---|
 //! | in | `/tf` | `tf2_msgs/TFMessage`: every vehicle's pose (its own, with `bridge: sim`) | tf |
-//! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim`: the other planners' goals | command |
+//! | in | `/<vehicle>/claim` of every other vehicle | `hetpatrol_msgs/GoalClaim`: the other planners' goals | command |
 //! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
 //! | in | `/importance_estimate/image`, `/idleness/asv/image` (guided planners) | `sensor_msgs/Image` (32FC1, stamped with their state) | map |
 //! | in | `pose`, `fix` (`bridge: ros`) | `geometry_msgs/PoseStamped`, `sensor_msgs/NavSatFix` | sensor, best effort |
 //! | in | `mavros/global_position/global` (`bridge: mavros`) | `sensor_msgs/NavSatFix` | sensor best effort |
 //! | out | `goal`, `goal/fix` | `geometry_msgs/PoseStamped` (map), `sensor_msgs/NavSatFix` | command |
-//! | out | `/fleet/claims` | `hetpatrol_msgs/GoalClaim` (every decision, then every `heartbeat_s`) | command |
+//! | out | `claim` | `hetpatrol_msgs/GoalClaim` (every decision, then every `heartbeat_s`) | command |
 //! | out | `mavros/setpoint_raw/global` (`bridge: mavros`) | `mavros_msgs/GlobalPositionTarget` | command |
 //! | out | `/tf`, `pose`, `fix` (bridged vehicles) | the vehicle's pose from its fix | tf, sensor |
 //!
@@ -27,8 +27,8 @@ use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
-    VehicleUpdate, WallClock,
+    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg,
+    VehicleOut, VehicleUpdate, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -36,7 +36,7 @@ use crate::{AsvConfig, AsvInput, AsvNode, AsvOutput, AsvParams};
 
 enum In {
     Tf(TFMessage),
-    Claim(GoalClaim),
+    Claim(AgentId, GoalClaim),
     Vehicle(VehicleMsg),
     Time(TimeMsg),
     /// A guidance map's image.
@@ -84,6 +84,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let bridge = params.bridge;
     let lockstep = setup.lockstep();
     let sim_time = setup.use_sim_time();
+    let fleet: Vec<AgentId> = roster.agents().collect();
     let kin = world.kinematics();
     let horizon_s = kin.horizon_s(loaded.map.rows(), loaded.map.cols(), lockstep);
     let mut core = AsvNode::new(
@@ -106,7 +107,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let outs = VehicleOut::new(&mut node, agent, bridge, georef.clone())?;
     let ins = VehicleIn::new(&mut node, agent, bridge)?;
     let tf = node.subscription(&topics::TF, None)?;
-    let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
+    let claims = ClaimsIn::new(&mut node, fleet, Some(agent))?;
     // The fleet's time, which poses are checked against.
     let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let guidance = if core.guided() {
@@ -123,7 +124,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));
     }
     inputs.add(&tf, In::Tf);
-    inputs.add(&claims, In::Claim);
+    claims.add_to(&mut inputs, In::Claim);
     time.add_to(&mut inputs, In::Time);
     ins.add_to(&mut inputs, In::Vehicle);
     let clock = WallClock::new();
@@ -133,7 +134,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         // Which topic a refusal by the core is about.
         let from = match &item {
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
-            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Claim(a, _)) => claims.topic_of(*a),
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
             Incoming::Msg(In::Time(_)) => topics::LOCKSTEP_TICK.name,
             Incoming::Msg(In::Guide(GuideMap::Estimate, _)) => {
@@ -152,9 +153,9 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                     core.handle(AsvInput::Poses(&poses), &mut out);
                 }
             }
-            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
+            Incoming::Msg(In::Claim(a, m)) => match claims.convert(&georef, a, &m) {
                 Ok(c) => core.handle(AsvInput::Claim(&c), &mut out),
-                Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
+                Err(r) => rejects.refuse(&name, from, &r),
             },
             Incoming::Msg(In::Vehicle(m)) => match ins.convert(&georef, agent, &m) {
                 Ok(VehicleUpdate::Pose(p)) => {

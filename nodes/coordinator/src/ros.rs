@@ -7,7 +7,7 @@
 //! | in | `/asv_k/water_sample`, `/drone_k/snapshot` | who acted, and coverage | sensor |
 //! | in | `/importance_estimate/image` | `sensor_msgs/Image` `32FC1` (ω̂, stamped) | map |
 //! | in | `/lockstep/tick` | `hetpatrol_msgs/LockstepTick` (lockstep only) | map |
-//! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim`: the planners' heartbeats | command |
+//! | in | `/<vehicle>/claim` of every vehicle | `hetpatrol_msgs/GoalClaim`: the planners' heartbeats | command |
 //! | in | `/world/ground_truth` | `std_msgs/Float32MultiArray` (simulation: estimate errors) | map |
 //! | in | `/clock` | `rosgraph_msgs/Clock` (sim time without lockstep) | clock |
 //! | out | `/idleness/asv`, `/idleness/total` | `std_msgs/Float32MultiArray` | map |
@@ -34,7 +34,8 @@ use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    Error, FleetTime, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, TimeMsg, WallClock,
+    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, TimeMsg,
+    WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -50,7 +51,7 @@ enum In {
     Time(TimeMsg),
     Estimate(Image),
     Truth(Float32MultiArray),
-    Claim(GoalClaim),
+    Claim(AgentId, GoalClaim),
 }
 
 /// The estimator's drone-square setting, which the coordinator's coverage follows.
@@ -158,7 +159,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     let tf = node.subscription(&topics::TF, None)?;
     let estimates = node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?;
     let truths = node.subscription(&topics::GROUND_TRUTH, None)?;
-    let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
+    let claims = ClaimsIn::new(&mut node, roster.agents(), None)?;
     // Ticks in lockstep, /clock with sim time free running.
     let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let mut recovery = Recovery::default();
@@ -198,7 +199,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     }
     inputs.add(&estimates, In::Estimate);
     inputs.add(&truths, In::Truth);
-    inputs.add(&claims, In::Claim);
+    claims.add_to(&mut inputs, In::Claim);
     time.add_to(&mut inputs, In::Time);
     let topic_of: BTreeMap<AgentId, String> = samples
         .iter()
@@ -223,7 +224,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             Incoming::Msg(In::Time(TimeMsg::Tick(_))) => topics::LOCKSTEP_TICK.name,
             Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
             Incoming::Msg(In::Truth(_)) => topics::GROUND_TRUTH.name,
-            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Claim(a, _)) => claims.topic_of(*a),
             Incoming::Msg(In::Time(TimeMsg::Clock(_)))
             | Incoming::Undecodable { .. }
             | Incoming::Tick => "(clock)",
@@ -278,9 +279,9 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                 Ok(t) => core.handle(CoordinatorInput::Truth(&t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::GROUND_TRUTH.name, &r),
             },
-            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
+            Incoming::Msg(In::Claim(a, m)) => match claims.convert(&georef, a, &m) {
                 Ok(c) => core.handle(CoordinatorInput::Claim(&c), &mut out),
-                Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
+                Err(r) => rejects.refuse(&name, from, &r),
             },
             Incoming::Msg(In::Time(TimeMsg::Clock(c))) => sim_now = Some(cv::stamp_of(c.clock)),
             Incoming::Undecodable { topic, error } => {

@@ -7,9 +7,9 @@
 //! | in | `/tf` | `tf2_msgs/TFMessage`: the drone's pose (with `bridge: sim`) | tf |
 //! | in | `pose`, `fix`, `mavros/global_position/global` | a bridged drone's pose (see [`hetpatrol_shell::VehicleIn`]) | sensor |
 //! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
-//! | in | `/importance_estimate/image`, `/idleness/total/image`, `/fleet/claims` (guided planner) | `sensor_msgs/Image` (32FC1, stamped with their state), `hetpatrol_msgs/GoalClaim` | map, command |
+//! | in | `/importance_estimate/image`, `/idleness/total/image`, `/<vehicle>/claim` of every other vehicle (guided planner) | `sensor_msgs/Image` (32FC1, stamped with their state), `hetpatrol_msgs/GoalClaim` | map, command |
 //! | out | `snapshot` (`/drone_k/snapshot`) | `hetpatrol_msgs/DroneSnapshot` (filtered, canonical filter name) | sensor |
-//! | out | `goal`, `goal/fix`, `/fleet/claims` | the next photo position | command |
+//! | out | `goal`, `goal/fix`, `claim` | the next photo position | command |
 //!
 //! Each raw capture is filtered and republished with the same stamp and sequence; the
 //! planner's random stream is `stream_seed(seed, "drone", k)`.
@@ -20,12 +20,12 @@ use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, GoalClaim};
 use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentKind, GuideMap, RewardModel};
+use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg, VehicleOut,
-    VehicleUpdate, WallClock,
+    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg,
+    VehicleOut, VehicleUpdate, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -38,7 +38,7 @@ enum In {
     Time(TimeMsg),
     /// A guidance map's image.
     Guide(GuideMap, Image),
-    Claim(GoalClaim),
+    Claim(AgentId, GoalClaim),
 }
 
 /// Runs drone node `k` (from its namespace) until shutdown.
@@ -74,6 +74,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let bridge = params.bridge;
     let lockstep = setup.lockstep();
     let sim_time = setup.use_sim_time();
+    let fleet: Vec<AgentId> = roster.agents().collect();
     let kin = world.kinematics();
     let horizon_s = kin.horizon_s(map.rows(), map.cols(), lockstep);
     let mut core = DroneNode::new(
@@ -105,7 +106,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         Some((
             node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
             node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?,
-            node.subscription(&topics::FLEET_CLAIMS, None)?,
+            ClaimsIn::new(&mut node, fleet, Some(agent))?,
         ))
     } else {
         None
@@ -114,7 +115,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     if let Some((e, i, c)) = &guidance {
         inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
         inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));
-        inputs.add(c, In::Claim);
+        c.add_to(&mut inputs, In::Claim);
     }
     inputs.add(&captures, In::Capture);
     inputs.add(&tf, In::Tf);
@@ -130,7 +131,9 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 topics::IMPORTANCE_ESTIMATE_IMAGE.name
             }
             Incoming::Msg(In::Guide(GuideMap::Idleness, _)) => topics::TOTAL_IDLENESS_IMAGE.name,
-            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Claim(a, _)) => guidance
+                .as_ref()
+                .map_or(topics::CLAIM.name, |(_, _, c)| c.topic_of(*a)),
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
             _ => captures.topic(),
@@ -174,10 +177,15 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 ),
                 Err(r) => rejects.refuse(&name, from, &r),
             },
-            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
-                Ok(c) => core.handle(DroneInput::Claim(&c), &mut out),
-                Err(r) => rejects.refuse(&name, topics::FLEET_CLAIMS.name, &r),
-            },
+            Incoming::Msg(In::Claim(a, m)) => {
+                // Claims come only to a guided planner, which has the subscriptions.
+                if let Some((_, _, claims)) = &guidance {
+                    match claims.convert(&georef, a, &m) {
+                        Ok(c) => core.handle(DroneInput::Claim(&c), &mut out),
+                        Err(r) => rejects.refuse(&name, from, &r),
+                    }
+                }
+            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }

@@ -85,6 +85,9 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         paths.insert(a, node.publisher(&topics::PATH, Some(&id))?);
     }
     let markers = node.publisher(&topics::MARKERS, None)?;
+    // The node's own services (and its `/diagnostics` writer) before it reads the others'.
+    let table = setup.parameter_table(&hetpatrol_shell::parameters::NoParams {}, &[]);
+    let served = node.services(table, services::read_only)?;
     let statuses = node.subscription(&topics::DIAGNOSTICS, None)?;
     let camera_side = world.influence_side;
     // The view for rviz2, from what the core holds.
@@ -128,8 +131,7 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
             }
         }
     };
-    let table = setup.parameter_table(&hetpatrol_shell::parameters::NoParams {}, &[]);
-    let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
+    let mut inputs = Inputs::new().serve(served);
     inputs.add(&metrics, In::Metrics);
     inputs.add(&tf, In::Tf);
     for (a, s) in &goals {

@@ -11,7 +11,7 @@
 //! | out | `/asv_k/water_sample` | `hetpatrol_msgs/WaterSample` | sensor |
 //! | out | `/drone_k/capture` | `hetpatrol_msgs/DroneSnapshot` (raw) | sensor |
 //! | in | `<vehicle>/goal` | `geometry_msgs/PoseStamped` (map) | command |
-//! | in | `/fleet/claims` | `hetpatrol_msgs/GoalClaim` | command |
+//! | in | `/<vehicle>/claim` of every vehicle | `hetpatrol_msgs/GoalClaim` | command |
 //! | in | `/importance_estimate/image`, `/idleness/total/image` | `sensor_msgs/Image` (their stamps: lockstep) | map |
 //! | in | `/tf` | the external vehicles' poses (obstacles) | tf |
 //!
@@ -34,13 +34,13 @@ use hetpatrol_msgs::topics;
 use hetpatrol_protocol::{AgentId, AgentKind, Reject};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
-use hetpatrol_shell::{Error, Incoming, Inputs, NodeSetup, Out, WallClock};
+use hetpatrol_shell::{ClaimsIn, Error, Incoming, Inputs, NodeSetup, Out, WallClock};
 
 use crate::{TimeBase, WorldConfig, WorldInput, WorldNode, WorldOutput, WorldParams};
 
 enum In {
     Goal(AgentId, PoseStamped),
-    Claim(GoalClaim),
+    Claim(AgentId, GoalClaim),
     Estimate(Image),
     Idleness(Image),
     Tf(TFMessage),
@@ -121,7 +121,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
         vehicles.insert(a, v);
         goal_subs.push((a, node.subscription(&topics::GOAL, Some(&id))?));
     }
-    let claims = node.subscription(&topics::FLEET_CLAIMS, None)?;
+    let claims = ClaimsIn::new(&mut node, roster.agents(), None)?;
     let estimates = node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?;
     let idleness = node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?;
     let tf = node.subscription(&topics::TF, None)?;
@@ -131,7 +131,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
         let a = *a;
         inputs.add(s, move |m| In::Goal(a, m));
     }
-    inputs.add(&claims, In::Claim);
+    claims.add_to(&mut inputs, In::Claim);
     inputs.add(&estimates, In::Estimate);
     inputs.add(&idleness, In::Idleness);
     inputs.add(&tf, In::Tf);
@@ -221,7 +221,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
             Incoming::Msg(In::Goal(a, _)) => {
                 goal_topics.get(a).map_or(topics::GOAL.name, String::as_str)
             }
-            Incoming::Msg(In::Claim(_)) => topics::FLEET_CLAIMS.name,
+            Incoming::Msg(In::Claim(a, _)) => claims.topic_of(*a),
             Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
             Incoming::Msg(In::Idleness(_)) => topics::TOTAL_IDLENESS_IMAGE.name,
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
@@ -232,9 +232,9 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
                 Ok(g) => core.handle(WorldInput::Goal(g), &mut out),
                 Err(r) => refuse(from, &r),
             },
-            Incoming::Msg(In::Claim(m)) => match cv::claim_from_msg(&georef, &m) {
+            Incoming::Msg(In::Claim(a, m)) => match claims.convert(&georef, a, &m) {
                 Ok(c) => core.handle(WorldInput::Claim(c), &mut out),
-                Err(r) => refuse(topics::FLEET_CLAIMS.name, &r),
+                Err(r) => refuse(from, &r),
             },
             Incoming::Msg(In::Estimate(img)) => match cv::field_from_image(core.map(), &img) {
                 Ok((s, _)) => core.handle(WorldInput::Estimate(s), &mut out),

@@ -1,6 +1,6 @@
 # A planner's current goal and the reward it promises.
-# Published on /fleet/claims by every planner when it decides, and republished every second as
-# the planner's heartbeat.
+# Published on its vehicle's <ns>/claim by every planner when it decides, and republished every
+# second as the planner's heartbeat.
 
 # stamp: the state the decision was made for; frame_id: "map".
 std_msgs/Header header
