@@ -5,7 +5,7 @@ topics of `hetpatrol_msgs::topics`.
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
-use hetpatrol_msgs::topics::{Scope, Topic};
+use hetpatrol_msgs::topics::{QosClass, Scope, Topic};
 use hetpatrol_msgs::RosType;
 use hetpatrol_params::ParamsFile;
 use ros2_client::{
@@ -162,12 +162,10 @@ impl NodeSetup {
         if let Some(r) = &self.ready {
             let _ = r.send(());
         }
+        let node_name = NodeName::new(&self.namespace, &self.name)
+            .map_err(|e| Error::Args(format!("node name: {e:?}")))?;
         let node = context
-            .new_node(
-                NodeName::new(&self.namespace, &self.name)
-                    .map_err(|e| Error::Args(format!("node name: {e:?}")))?,
-                NodeOptions::new().enable_rosout(true),
-            )
+            .new_node(node_name.clone(), NodeOptions::new().enable_rosout(true))
             .map_err(|e| Error::dds("creating the node", e))?;
         let rosout = crate::rosout::register(
             node.logging_handle(),
@@ -186,6 +184,7 @@ impl NodeSetup {
             sim_time: self.use_sim_time(),
             published: BTreeSet::new(),
             read_reliably: BTreeSet::new(),
+            node_name,
         })
     }
 }
@@ -220,6 +219,7 @@ pub struct RosNode {
     /// Topics this node publishes, and those it reads reliably (full names).
     published: BTreeSet<String>,
     read_reliably: BTreeSet<String>,
+    node_name: NodeName,
 }
 
 impl RosNode {
@@ -267,12 +267,31 @@ impl RosNode {
         resolve(topic, &self.namespace, &self.name, &self.remaps)
     }
 
-    fn topic<T: RosType>(&mut self, full: &str, qos: &QosProfile) -> Result<rustdds::Topic, Error> {
-        self.node
+    /// The DDS topic `full` for this node, with a bound on what its writers retain where the
+    /// class has one ([`qos::retained`]); ros2-client's own `create_topic` would leave
+    /// RustDDS's 8,192-sample backstop.
+    fn topic<T: RosType>(
+        &mut self,
+        full: &str,
+        qos: &QosProfile,
+        class: QosClass,
+    ) -> Result<rustdds::Topic, Error> {
+        let dds_name = ros_name(full)?.to_dds_name("rt", &self.node_name, "");
+        let mut policies = rustdds::QosPolicies::from(qos);
+        if let Some(limits) = qos::retained(class) {
+            policies = policies.modify_by(
+                &rustdds::QosPolicyBuilder::new()
+                    .resource_limits(limits)
+                    .build(),
+            );
+        }
+        self.context
+            .domain_participant()
             .create_topic(
-                &ros_name(full)?,
-                MessageTypeName::new(T::PACKAGE, T::NAME),
-                qos,
+                dds_name,
+                MessageTypeName::new(T::PACKAGE, T::NAME).dds_msg_type(),
+                &policies,
+                rustdds::TopicKind::NoKey,
             )
             .map_err(|e| Error::dds(&format!("creating topic {full}"), e))
     }
@@ -315,7 +334,7 @@ impl RosNode {
         }
         self.published.insert(full.clone());
         let qos = qos::for_class(topic.qos);
-        let t = self.topic::<T>(&full, &qos)?;
+        let t = self.topic::<T>(&full, &qos, topic.qos)?;
         let publisher = self
             .node
             .create_publisher(&t, Some(qos))
@@ -370,7 +389,7 @@ impl RosNode {
         ) {
             self.read_reliably.insert(full.clone());
         }
-        let t = self.topic::<T>(&full, &qos)?;
+        let t = self.topic::<T>(&full, &qos, topic.qos)?;
         let subscription = self
             .node
             .create_subscription(&t, Some(qos))

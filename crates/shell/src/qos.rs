@@ -39,6 +39,29 @@ pub fn for_class(class: QosClass) -> QosProfile {
     })
 }
 
+/// Samples a writer of the map class retains at most, and may have unacknowledged.
+pub const MAP_RETAINED: usize = 256;
+
+/// The resource limits of a topic of `class`, where it has any: [`MAP_RETAINED`] samples for
+/// the map class, RustDDS's default (8,192) for the others.
+///
+/// RustDDS 0.15.1 keeps every sample of a reliable, transient-local writer that no reader has
+/// acknowledged, up to its 8,192-sample backstop, and a writer without any reader counts as
+/// acknowledged by none: the view-only latched topics (grids, the ASV idleness image with no
+/// guided planner, paths, markers) grew by hundreds of MiB a minute at `--rtf 0`. With a
+/// resource limit the backstop is this instead. It also bounds how many samples may be
+/// unacknowledged before a write waits (for [`SEND_WAIT`]), so only the map class, whose
+/// latched maps and grids are large and come at most once per state, gets one: `/tf`, the
+/// sensor data and the claims keep their deep window through a partition.
+pub fn retained(class: QosClass) -> Option<rustdds::policy::ResourceLimits> {
+    let n = i32::try_from(MAP_RETAINED).unwrap_or(i32::MAX);
+    (class == QosClass::Map).then_some(rustdds::policy::ResourceLimits {
+        max_samples: n,
+        max_instances: 1,
+        max_samples_per_instance: n,
+    })
+}
+
 /// The profile of service requests and replies, as `rmw_qos_profile_services_default`:
 /// reliable, volatile, keep last 10.
 pub fn services() -> QosProfile {
@@ -66,6 +89,19 @@ pub fn subscription(class: QosClass, lockstep: bool) -> QosProfile {
 mod tests {
     use super::*;
     use ros2_client::qos::Reliability as DdsReliability;
+
+    #[test]
+    fn only_the_map_class_bounds_what_its_writers_retain() {
+        for class in QosClass::ALL {
+            let limits = retained(class);
+            if class == QosClass::Map {
+                let l = limits.unwrap();
+                assert_eq!((l.max_samples, l.max_samples_per_instance), (256, 256));
+            } else {
+                assert!(limits.is_none(), "{class:?}");
+            }
+        }
+    }
 
     #[test]
     fn profiles_follow_the_table() {

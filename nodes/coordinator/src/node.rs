@@ -1006,4 +1006,140 @@ mod tests {
             ]
         );
     }
+
+    /// A well-formed input the coordinator must refuse, for the fuzzing below.
+    #[derive(Clone, Copy, Debug)]
+    enum Bad {
+        /// A pose of a vehicle the fleet does not have.
+        StrangerPose,
+        /// A pose off the map.
+        PoseOffMap,
+        /// A sample of a vehicle the fleet does not have.
+        StrangerSample,
+        /// A sample off the map.
+        SampleOffMap,
+        /// A sample stamped beyond the horizon of the newest time.
+        FutureSample,
+        /// The previous sample, delivered again.
+        Replay,
+        /// A claim of a vehicle the fleet does not have.
+        StrangerClaim,
+    }
+
+    fn bad() -> impl proptest::strategy::Strategy<Value = Bad> {
+        use proptest::prelude::*;
+        prop_oneof![
+            Just(Bad::StrangerPose),
+            Just(Bad::PoseOffMap),
+            Just(Bad::StrangerSample),
+            Just(Bad::SampleOffMap),
+            Just(Bad::FutureSample),
+            Just(Bad::Replay),
+            Just(Bad::StrangerClaim),
+        ]
+    }
+
+    /// The refusals among `out`.
+    fn refusals(out: &[CoordinatorOutput]) -> Vec<RejectKind> {
+        out.iter()
+            .filter_map(|o| match o {
+                CoordinatorOutput::Rejected(r) => Some(r.kind),
+                _ => None,
+            })
+            .collect()
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// A free-running coordinator fed a clean stream of poses and samples, and the same
+        /// stream with bad inputs mixed in: each bad input refused, for its own reason, and
+        /// the idleness maps, the visited mask and the metrics bit-identical to the clean
+        /// run's.
+        #[test]
+        fn bad_input_leaves_the_idleness_maps_identical(
+            clean in proptest::collection::vec(0usize..36, 1..30),
+            noise in proptest::collection::vec((bad(), 0usize..30), 0..30),
+        ) {
+            let a0 = AgentId::asv(0);
+            let feed = |n: &mut CoordinatorNode, i: usize, cell: usize, out: &mut Vec<_>| {
+                let t = 1.0 + i as f64;
+                let (r, c) = ((cell / 6) as i32, (cell % 6) as i32);
+                n.handle(CoordinatorInput::Poses(&[pose(a0, t, r, c)]), out);
+                n.handle(CoordinatorInput::Sample(&sample(0, i as u32, t, r, c)), out);
+                n.handle(CoordinatorInput::Time(Stamp::from_secs_f64(t)), out);
+            };
+            let mut out = Vec::new();
+            let mut reference = node(false);
+            for (i, &cell) in clean.iter().enumerate() {
+                feed(&mut reference, i, cell, &mut out);
+            }
+            proptest::prop_assert_eq!(refusals(&out), vec![]);
+
+            let mut fuzzed = node(false);
+            // Every refusal the bad inputs must get. One that comes before any time reference
+            // is held, and refused when the time comes: compare the whole run's refusals.
+            let mut want = Vec::new();
+            let mut got = Vec::new();
+            for (i, &cell) in clean.iter().enumerate() {
+                for &(b, _) in noise.iter().filter(|n| n.1 % clean.len() == i) {
+                    let t = 1.0 + i as f64;
+                    want.push(match b {
+                        Bad::StrangerPose => {
+                            fuzzed.handle(CoordinatorInput::Poses(&[pose(AgentId::asv(7), t, 1, 1)]), &mut got);
+                            RejectKind::UnknownAgent
+                        }
+                        Bad::PoseOffMap => {
+                            fuzzed.handle(CoordinatorInput::Poses(&[pose(a0, t, 9, 2)]), &mut got);
+                            RejectKind::OffMap
+                        }
+                        Bad::StrangerSample => {
+                            fuzzed.handle(CoordinatorInput::Sample(&sample(5, 0, t, 1, 1)), &mut got);
+                            RejectKind::UnknownAgent
+                        }
+                        Bad::SampleOffMap => {
+                            fuzzed.handle(CoordinatorInput::Sample(&sample(0, 9_999, t, -1, 2)), &mut got);
+                            RejectKind::OffMap
+                        }
+                        Bad::FutureSample => {
+                            fuzzed.handle(CoordinatorInput::Sample(&sample(0, 9_998, t + 1e5, 1, 1)), &mut got);
+                            RejectKind::Future
+                        }
+                        Bad::Replay if i > 0 => {
+                            let c = clean[i - 1];
+                            let again = sample(0, (i - 1) as u32, t - 1.0, (c / 6) as i32, (c % 6) as i32);
+                            fuzzed.handle(CoordinatorInput::Sample(&again), &mut got);
+                            RejectKind::Duplicate
+                        }
+                        Bad::Replay => continue,
+                        Bad::StrangerClaim => {
+                            let claim = Claim {
+                                agent: AgentId::drone(4),
+                                stamp: Stamp::from_secs_f64(t),
+                                cell: Cell::new(1, 1),
+                                score: 0.0,
+                            };
+                            fuzzed.handle(CoordinatorInput::Claim(&claim), &mut got);
+                            RejectKind::UnknownAgent
+                        }
+                    });
+                }
+                feed(&mut fuzzed, i, cell, &mut got);
+            }
+            let sorted = |mut v: Vec<RejectKind>| {
+                v.sort_by_key(|k| format!("{k:?}"));
+                v
+            };
+            proptest::prop_assert_eq!(sorted(refusals(&got)), sorted(want));
+            proptest::prop_assert_eq!(fuzzed.idleness().asv(), reference.idleness().asv());
+            proptest::prop_assert_eq!(fuzzed.idleness().total(), reference.idleness().total());
+            proptest::prop_assert_eq!(fuzzed.visited().as_slice(), reference.visited().as_slice());
+            // Bit for bit: the estimate errors are NaN without a ground truth, so compare the
+            // metrics' debug text rather than with NaN != NaN.
+            proptest::prop_assert_eq!(
+                format!("{:?}", fuzzed.metrics()),
+                format!("{:?}", reference.metrics())
+            );
+        }
+    }
 }

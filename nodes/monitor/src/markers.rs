@@ -6,7 +6,7 @@
 //! the last one in place: [`VEHICLE`], [`LABEL`], [`TRAIL`], [`CAMERA`], [`GOAL`].
 use std::collections::BTreeMap;
 
-use hetpatrol_grid::{Enu, Georeference};
+use hetpatrol_grid::{Cell, Enu, Georeference};
 use hetpatrol_msgs::builtin_interfaces::Time;
 use hetpatrol_msgs::geometry_msgs::{Point, Pose, PoseStamped, Quaternion, Vector3};
 use hetpatrol_msgs::nav_msgs::Path;
@@ -124,9 +124,7 @@ pub fn markers(v: &View<'_>) -> MarkerArray {
             text: ns.clone(),
             ..base.clone()
         });
-        let trail: Vec<Point> = v
-            .trails
-            .of(a)
+        let trail: Vec<Point> = sent(v.trails.of(a))
             .iter()
             .map(|&c| point(v.georef.cell_to_enu(c), z))
             .collect();
@@ -183,7 +181,19 @@ pub fn markers(v: &View<'_>) -> MarkerArray {
     MarkerArray { markers: out }
 }
 
-/// Vehicle `a`'s track: the centres of the cells it stood on, oldest first.
+/// Cells of a trail that a marker or a path carries: the newest.
+///
+/// Every message a writer sends stays in its history until its readers acknowledge it (up to
+/// `hetpatrol_shell::qos::MAP_RETAINED` of them without any reader), so a trail of
+/// thousands of cells, sent every second, would hold hundreds of MiB.
+pub const TRAIL_SENT: usize = 1_000;
+
+fn sent(trail: &[Cell]) -> &[Cell] {
+    &trail[trail.len().saturating_sub(TRAIL_SENT)..]
+}
+
+/// Vehicle `a`'s track: the centres of the newest [`TRAIL_SENT`] cells it stood on, oldest
+/// first.
 pub fn path(v: &View<'_>, a: AgentId) -> Path {
     let header = Header {
         stamp: v.stamp,
@@ -191,9 +201,7 @@ pub fn path(v: &View<'_>, a: AgentId) -> Path {
     };
     Path {
         header: header.clone(),
-        poses: v
-            .trails
-            .of(a)
+        poses: sent(v.trails.of(a))
             .iter()
             .map(|&c| PoseStamped {
                 header: header.clone(),
