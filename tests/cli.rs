@@ -369,27 +369,16 @@ fn bad_input_gets_clear_errors() {
     );
     // The lake host's refusals, before any namespace, relay or participant exists.
     fails_with(&["launch", "--domain", "210", "--lake-host"], "--processes");
-    fails_with(
-        &[
-            "launch",
-            "--domain",
-            "210",
-            "--processes",
-            "--lake-host",
-            "--link",
-            "5:loss=lots",
-        ],
-        "lots",
-    );
+    let on_lake_host = |extra: &[&str], needle: &str| {
+        let mut args = vec!["launch", "--domain", "210", "--processes", "--lake-host"];
+        args.extend_from_slice(extra);
+        fails_with(&args, needle);
+    };
+    on_lake_host(&["--link", "5:loss=lots"], "lots");
     // 8 ASVs and a drone on the lake, 3 nodes on the shore: 13 participants, one more than
     // RustDDS finds on a loopback.
-    fails_with(
+    on_lake_host(
         &[
-            "launch",
-            "--domain",
-            "210",
-            "--processes",
-            "--lake-host",
             "-p",
             "world_sim:asv_starts:=[60, 17, 68, 24, 61, 28, 53, 24, 60, 30, 62, 20, 64, 22, 66, 26]",
         ],
