@@ -201,8 +201,9 @@ def rss_of_tree(pid: int) -> int:
 
 def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     """The DDS fleet (threads, lockstep, the embedded lake) at --rtf 0 for about `seconds`:
-    as many events as this machine runs in that time, RSS sampled every minute, then its
-    final metrics against the headless fleet of the same seed and event count."""
+    as many events as this machine runs in that time, RSS sampled every 6 s (printed every
+    minute, the series written to target/reliability/soak-<estimator>.csv), then its final
+    metrics against the headless fleet of the same seed and event count."""
     def run(events, every=None):
         csv = work / "soak.csv"
         cmd = [str(EXE), "launch", "--quiet", "--rtf", "0", "--duration", "100000d",
@@ -213,12 +214,15 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
         t0, samples, err = time.time(), [], []
         reader = threading.Thread(target=lambda: err.extend(p.stderr))
         reader.start()
+        # RSS every tenth of `every` (a step shows when it happens), printed every `every`.
+        step = every / 10 if every else None
         while p.poll() is None:
             time.sleep(0.5)
-            if every and time.time() - t0 >= every * (len(samples) + 1):
+            if step and time.time() - t0 >= step * (len(samples) + 1):
                 samples.append((time.time() - t0, rss_of_tree(p.pid)))
-                print(f"soak {label}: {samples[-1][0]:.0f} s, RSS {samples[-1][1] / 1024:.1f} MiB",
-                      flush=True)
+                if len(samples) % 10 == 0:
+                    print(f"soak {label}: {samples[-1][0]:.0f} s, RSS "
+                          f"{samples[-1][1] / 1024:.1f} MiB", flush=True)
         reader.join()
         if p.returncode != 0:
             raise RuntimeError(f"soak {label}: launch failed: {''.join(err[-20:])}")
@@ -228,6 +232,8 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     wall, _, _, _ = run(cal)
     events = max(cal, int(cal / wall * seconds))
     wall, samples, csv, err = run(events, every=60 if seconds >= 600 else seconds / 10)
+    series = ROOT / "target" / "reliability" / f"soak-{estimator}.csv"
+    series.write_text("seconds,rss_kib\n" + "".join(f"{t:.1f},{kb}\n" for t, kb in samples))
     rejected = len(re.findall(r"rejected a message", err))
     # After warm-up (the first fifth), RSS must stay within 5%.
     warm = [kb for t, kb in samples if t >= wall / 5] or [kb for _, kb in samples]
@@ -256,15 +262,16 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     print(rows[-1], flush=True)
 
 
-def fuzz(rows, runs: int):
-    """Every libFuzzer target (scripts/fuzz), when nightly and cargo-fuzz are here."""
+def fuzz(rows, runs: int, targets: list):
+    """The libFuzzer targets (scripts/fuzz; all of them unless named), when nightly and
+    cargo-fuzz are here."""
     have = subprocess.run(["cargo", "+nightly", "fuzz", "--version"], capture_output=True)
     if have.returncode != 0:
         rows.append({"part": "fuzz", "case": "cargo fuzz", "load": "-",
                      "inputs": "not run: no nightly toolchain with cargo-fuzz", "lost": "-",
                      "recover": "-"})
         return
-    out = subprocess.run([str(ROOT / "scripts" / "fuzz")], capture_output=True, text=True,
+    out = subprocess.run([str(ROOT / "scripts" / "fuzz"), *targets], capture_output=True, text=True,
                          env={**os.environ, "RUNS": str(runs)}).stdout
     for line in out.splitlines():
         f = [c.strip() for c in line.strip("|").split("|")]
@@ -290,6 +297,9 @@ def main():
     ap.add_argument("--soak", type=float, default=3600, help="soak seconds (miopic)")
     ap.add_argument("--vae-soak", type=float, default=600, help="soak seconds with the VAE")
     ap.add_argument("--fuzz-runs", type=int, default=1_000_000)
+    ap.add_argument("--fuzz-targets", default="",
+                    help="comma-separated libFuzzer targets (default: every one); the rows of "
+                         "targets not named are kept from the run before")
     ap.add_argument("--readme", action="store_true", help="write the table into README.md")
     a = ap.parse_args()
     parts = [p for p in a.parts.split(",") if p and p != "none"]
@@ -311,7 +321,13 @@ def main():
                 if a.vae_soak > 0:
                     soak(work, rows, a.vae_soak, "vae", f"{a.vae_soak / 60:.0f} min, shipped VAE-UNet")
             elif part == "fuzz":
-                fuzz(rows, a.fuzz_runs)
+                named = [t for t in a.fuzz_targets.split(",") if t]
+                fuzz(rows, a.fuzz_runs, named)
+                before = store / "fuzz.json"
+                if named and before.exists():
+                    ran = {r["case"] for r in rows}
+                    rows = [r for r in json.loads(before.read_text())["rows"]
+                            if r["case"] not in ran] + rows
             else:
                 sys.exit(f"unknown part {part!r} (link, crash, order, soak, fuzz)")
             (store / f"{part}.json").write_text(json.dumps(

@@ -3,14 +3,13 @@
 //! bytes, as mutations of a valid payload, and as well-formed messages carrying bad values
 //! (the same inputs `fuzz/` feeds libFuzzer for millions of runs). Nothing may panic; what the edge refuses
 //! it refuses with a reason; and bad input, replays included, leaves the estimator's maps
-//! bit-identical to a run without it.
+//! bit-identical to a run without it. Every input libFuzzer kept, for the message types and
+//! for the node handlers' streams, runs again here.
 use std::sync::Arc;
 
-use hetpatrol_estimator::{
-    EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorOutput, EstimatorParams, Miopic,
-};
+use hetpatrol_estimator::{EstimatorInput, EstimatorNode, EstimatorOutput};
 use hetpatrol_fleet::FleetParams;
-use hetpatrol_grid::{Cell, Georeference, GridMap, NoiseFilter, Sample};
+use hetpatrol_grid::{Cell, Georeference, GridMap, Sample};
 use hetpatrol_msgs::hetpatrol_msgs::WaterSample;
 use hetpatrol_msgs::nav_msgs::OccupancyGrid;
 use hetpatrol_protocol::{AgentId, RejectKind, Roster, SampleReport, Stamp};
@@ -112,6 +111,47 @@ fn the_fuzz_corpus_replays() {
         }
     }
     assert!(replayed >= Inbound::ALL.len());
+}
+
+/// The node handlers' drivers of the libFuzzer handler targets, the same file.
+#[path = "../fuzz/src/handlers.rs"]
+mod handlers;
+
+/// Every input libFuzzer kept for a handler target (`fuzz/corpus/<target>`, and any crash
+/// reproducer in `fuzz/regressions/<target>`) runs through the same driver again: no panic,
+/// and what the driver checks still holds.
+#[test]
+fn the_handler_corpora_replay() {
+    type Driver = fn(&[u8]);
+    let drivers: [(&str, Driver); 6] = [
+        ("estimator", handlers::estimator),
+        ("world", handlers::world),
+        ("coordinator", handlers::coordinator),
+        ("planner", handlers::planner),
+        ("camera", handlers::camera),
+        ("monitor", handlers::monitor),
+    ];
+    let fuzz = crate::util::root().join("fuzz");
+    for (target, drive) in drivers {
+        let mut replayed = 0;
+        for dir in [
+            fuzz.join("corpus").join(target),
+            fuzz.join("regressions").join(target),
+        ] {
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
+            for entry in entries {
+                let bytes = std::fs::read(entry.expect("entry").path()).expect("corpus file");
+                drive(&bytes);
+                replayed += 1;
+            }
+        }
+        assert!(
+            replayed >= 10,
+            "{target}: only {replayed} kept inputs (run scripts/fuzz)"
+        );
+    }
 }
 
 /// One edit of a payload.
@@ -229,21 +269,7 @@ fn bad_sample(lake: &Lake, which: u8, seq: u32) -> (WaterSample, RejectKind) {
 }
 
 fn estimator(lake: &Lake) -> EstimatorNode {
-    let obs = EstimatorParams::default()
-        .observations(&lake.map)
-        .expect("observations");
-    EstimatorNode::new(
-        lake.map.clone(),
-        Roster::simulated(2, 1),
-        NoiseFilter::NoNoise,
-        obs,
-        Box::new(Miopic),
-        EstimatorConfig {
-            lockstep: false,
-            period_s: 1.0,
-            horizon_s: 1e6,
-        },
-    )
+    handlers::miopic_estimator(lake.map.clone(), Roster::simulated(2, 1), 1e6)
 }
 
 /// Feeds one payload to the estimator the way its shell does; returns the refusal, by the
@@ -264,7 +290,7 @@ fn feed(lake: &Lake, node: &mut EstimatorNode, asv: AgentId, payload: &[u8]) -> 
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(2000))]
 
     /// A clean stream of samples, and the same stream with bad messages and replays of
     /// earlier samples mixed in: each bad one refused for its own reason, each replay

@@ -1,14 +1,10 @@
-//! What every target shares: the embedded default lake, loaded once, and the edge over it.
-use std::sync::OnceLock;
-
-use hetpatrol_grid::{LoadedMap, MapSource};
+//! What the targets share: the edge over the embedded default lake, for the message-type
+//! targets, and the node handlers' drivers ([`handlers`]), for the handler targets.
 use hetpatrol_shell::edge::{Edge, Inbound};
 
-/// The lake every node runs on by default.
-pub fn lake() -> &'static LoadedMap {
-    static LAKE: OnceLock<LoadedMap> = OnceLock::new();
-    LAKE.get_or_init(|| MapSource::embedded().load().expect("the embedded lake loads"))
-}
+pub mod handlers;
+
+pub use handlers::lake;
 
 /// The edge over [`lake`].
 pub fn edge_of_lake() -> Edge<'static> {

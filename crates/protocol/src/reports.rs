@@ -98,6 +98,71 @@ pub struct Watermarks {
     pub next: Vec<(AgentId, u32)>,
 }
 
+impl Claim {
+    /// Whether a planner can take this claim in: its vehicle is one of the fleet's (`roster`),
+    /// its goal on `map`, and its promised reward a finite number. Planners order and avoid
+    /// goals by claims, and the world and coordinator hear heartbeats in them, so all apply
+    /// this one check.
+    ///
+    /// # Errors
+    /// `unknown_agent`, `off_map` or `non_finite`.
+    pub fn check(&self, roster: &crate::Roster, map: &GridMap) -> Result<(), Reject> {
+        let a = self.agent;
+        if !roster.contains(a) {
+            return Err(Reject::new(
+                RejectKind::UnknownAgent,
+                format!("claim of {a}, which is not in this fleet"),
+            ));
+        }
+        if !map.contains(self.cell) {
+            return Err(Reject::new(
+                RejectKind::OffMap,
+                format!("claim of {a} for {} is off the map", self.cell),
+            ));
+        }
+        if !self.score.is_finite() {
+            return Err(Reject::new(
+                RejectKind::NonFinite,
+                format!("claim of {a} promises {}", self.score),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl VehiclePose {
+    /// Whether a node can believe this pose: its vehicle is one of the fleet's, its cell on
+    /// `map`, and its position and yaw finite numbers.
+    ///
+    /// # Errors
+    /// `unknown_agent`, `off_map` or `non_finite`.
+    pub fn check(&self, roster: &crate::Roster, map: &GridMap) -> Result<(), Reject> {
+        let a = self.agent;
+        if !roster.contains(a) {
+            return Err(Reject::new(
+                RejectKind::UnknownAgent,
+                format!("pose of {a}, which is not in this fleet"),
+            ));
+        }
+        if !map.contains(self.cell) {
+            return Err(Reject::new(
+                RejectKind::OffMap,
+                format!("pose of {a} at {} is off the map", self.cell),
+            ));
+        }
+        if ![self.position.x, self.position.y, self.yaw]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(Reject::new(
+                RejectKind::NonFinite,
+                format!("pose of {a} is not finite"),
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl SampleReport {
     /// Whether the sample can be folded into maps over `map`: its cell is water and its
     /// value a finite number in `[0, 1]`. Every node that keeps state from samples applies

@@ -26,7 +26,7 @@ use std::collections::BTreeMap;
 use hetpatrol_grid::{stream_seed, Cell, Disk, GridMap, Heading, LatLon, LoadedMap};
 use hetpatrol_protocol::{
     AgentId, AgentKind, Claim, Goal, Guidance, GuideMap, Helm, Kinematics, PoseGate, Reject,
-    RejectKind, RewardModel, Roster, Stamp, VehiclePose,
+    RewardModel, Roster, Stamp, VehiclePose,
 };
 
 use crate::{
@@ -249,22 +249,19 @@ impl AsvNode {
                 let mut own = None;
                 let mut moved = BTreeMap::new();
                 for p in &poses {
-                    if !self.roster.contains(p.agent) {
-                        out.push(AsvOutput::Rejected(Reject::new(
-                            RejectKind::UnknownAgent,
-                            format!("pose of {}, which is not in this fleet", p.agent),
-                        )));
+                    if let Err(r) = p.check(&self.roster, &self.loaded.map) {
+                        out.push(AsvOutput::Rejected(r));
                         continue;
                     }
-                    if !self.loaded.map.contains(p.cell) {
-                        out.push(AsvOutput::Rejected(Reject::new(
-                            RejectKind::OffMap,
-                            format!("pose of {} at {} is off the map", p.agent, p.cell),
-                        )));
-                        continue;
-                    }
+                    // A fix on land (a boat at the shore whose position rounds to a land
+                    // cell) counts from the nearest water cell, so no plan starts, or sends a
+                    // goal, on land.
+                    let p = VehiclePose {
+                        cell: self.loaded.map.nearest_water(p.cell),
+                        ..*p
+                    };
                     if p.agent == self.cfg.agent {
-                        own = Some(*p);
+                        own = Some(p);
                     } else if p.agent.kind == AgentKind::Asv {
                         self.others.insert(p.agent, p.cell);
                     }
@@ -284,14 +281,26 @@ impl AsvNode {
             }
             AsvInput::Fix { stamp, at } => match self.helm.fix(&self.loaded.georef, stamp, at) {
                 Ok(p) => {
+                    // The pose goes out as the fix says; the plan starts on water (above).
                     out.push(AsvOutput::Pose(p));
+                    let p = VehiclePose {
+                        cell: self.loaded.map.nearest_water(p.cell),
+                        ..p
+                    };
                     self.own_pose(p, [(p.agent, p.cell)].into(), out);
                 }
                 Err(r) => out.push(AsvOutput::Rejected(r)),
             },
             AsvInput::Claim(c) => {
-                if c.agent != self.cfg.agent && self.roster.contains(c.agent) {
-                    self.claims.insert(c.agent, *c);
+                // Its own claim (a bus that echoes) is no news.
+                if c.agent == self.cfg.agent {
+                    return;
+                }
+                match c.check(&self.roster, &self.loaded.map) {
+                    Ok(()) => {
+                        self.claims.insert(c.agent, *c);
+                    }
+                    Err(r) => out.push(AsvOutput::Rejected(r)),
                 }
             }
             AsvInput::Wall(t) => {
@@ -393,6 +402,7 @@ impl AsvNode {
 mod tests {
     use super::*;
     use hetpatrol_grid::{Enu, Georeference};
+    use hetpatrol_protocol::RejectKind;
     use std::sync::Arc;
 
     fn loaded() -> LoadedMap {
@@ -630,6 +640,37 @@ mod tests {
     }
 
     #[test]
+    fn a_pose_on_land_plans_from_the_nearest_water() {
+        // Land on the west column: a fix there (a boat at the shore) must not give a goal on
+        // land, which the world would refuse and the boat never reach.
+        let map = GridMap::from_text(&"0 1 1 1 1\n".repeat(5)).unwrap();
+        let mut n = AsvNode::new(
+            LoadedMap {
+                georef: Georeference::new(LatLon::new(-25.3, -57.3), 10.0, 5, 5).unwrap(),
+                map: Arc::new(map),
+                description: "shore".into(),
+            },
+            Roster::simulated(1, 1),
+            AsvParams::default(),
+            config(AgentId::asv(0), true),
+        );
+        let mut out = Vec::new();
+        n.handle(AsvInput::Time(Stamp::ZERO), &mut out);
+        n.handle(
+            AsvInput::Poses(&[pose(AgentId::asv(0), 0.0, 2, 0)]),
+            &mut out,
+        );
+        let g = goals(&out);
+        assert_eq!(g.len(), 1);
+        assert!(n.map().map.is_water(g[0].cell), "{g:?}");
+        assert_eq!(
+            n.pose().map(|p| p.cell),
+            Some(Cell::new(2, 1)),
+            "snapped east"
+        );
+    }
+
+    #[test]
     fn goals_along_a_heading_stop_before_land() {
         let map = GridMap::from_text("0 0 0 0 0 0\n0 1 1 1 1 0\n0 0 0 0 0 0\n").unwrap();
         let east = Heading::from_action(2);
@@ -637,5 +678,217 @@ mod tests {
         assert_eq!(goal_along(&map, Cell::new(1, 3), east, 2), Cell::new(1, 4));
         assert_eq!(goal_along(&map, Cell::new(1, 4), east, 2), Cell::new(1, 4));
         assert_eq!(goal_along(&map, Cell::new(1, 4), None, 2), Cell::new(1, 4));
+    }
+
+    /// A well-formed input the planner must refuse, for the fuzzing below.
+    #[derive(Clone, Copy, Debug)]
+    enum Bad {
+        /// A pose of a vehicle the fleet does not have.
+        StrangerPose,
+        /// Another ASV's pose off the map.
+        PoseOffMap,
+        /// Another ASV's pose stamped beyond the horizon.
+        FuturePose,
+        /// Another ASV's pose with a NaN yaw.
+        NanPose,
+        /// A claim of a vehicle the fleet does not have.
+        StrangerClaim,
+        /// Another ASV's claim of a goal off the map.
+        ClaimOffMap,
+        /// Another ASV's claim promising NaN.
+        NanClaim,
+        /// An estimate of the wrong size (guided planners only).
+        ShortMap,
+        /// An idleness map holding a NaN (guided planners only).
+        NanMap,
+    }
+
+    fn bad() -> impl proptest::strategy::Strategy<Value = Bad> {
+        use proptest::prelude::*;
+        prop_oneof![
+            Just(Bad::StrangerPose),
+            Just(Bad::PoseOffMap),
+            Just(Bad::FuturePose),
+            Just(Bad::NanPose),
+            Just(Bad::StrangerClaim),
+            Just(Bad::ClaimOffMap),
+            Just(Bad::NanClaim),
+            Just(Bad::ShortMap),
+            Just(Bad::NanMap),
+        ]
+    }
+
+    /// One state of the clean stream: the fleet's time, both ASVs' poses, the other ASV's
+    /// claim and, for a guided planner, the state's maps. Every 10 s, one move's time, so
+    /// the planner is due at each.
+    fn feed(n: &mut AsvNode, i: usize, cells: (usize, usize), out: &mut Vec<AsvOutput>) {
+        let t = 10.0 * i as f64;
+        let (a0, a1) = (AgentId::asv(0), AgentId::asv(1));
+        let at = |k: usize| ((k / 10) as i32, (k % 10) as i32);
+        let ((r0, c0), (r1, c1)) = (at(cells.0), at(cells.1));
+        n.handle(AsvInput::Time(Stamp::from_secs_f64(t)), out);
+        n.handle(
+            AsvInput::Claim(&Claim {
+                agent: a1,
+                stamp: Stamp::from_secs_f64(t),
+                cell: Cell::new(r1, c1),
+                score: (i % 7) as f64,
+            }),
+            out,
+        );
+        n.handle(
+            AsvInput::Poses(&[pose(a1, t, r1, c1), pose(a0, t, r0, c0)]),
+            out,
+        );
+        if n.guided() {
+            let importance: Vec<f32> = (0..100)
+                .map(|k| ((k * 7 + i * 3) % 11) as f32 / 10.0)
+                .collect();
+            let idleness: Vec<f32> = (0..100).map(|k| ((k + i) % 5) as f32 / 4.0).collect();
+            for (map, field) in [
+                (GuideMap::Estimate, &importance),
+                (GuideMap::Idleness, &idleness),
+            ] {
+                n.handle(
+                    AsvInput::Guidance {
+                        map,
+                        stamp: Stamp::from_secs_f64(t),
+                        field,
+                    },
+                    out,
+                );
+            }
+        }
+    }
+
+    /// Sends `b` at state `i`; the refusal it must get, if the planner reads that input.
+    fn inject(n: &mut AsvNode, b: Bad, i: usize, out: &mut Vec<AsvOutput>) -> Option<RejectKind> {
+        let t = 10.0 * i as f64;
+        let a1 = AgentId::asv(1);
+        let claim = |agent, r, c, score| Claim {
+            agent,
+            stamp: Stamp::from_secs_f64(t),
+            cell: Cell::new(r, c),
+            score,
+        };
+        let guided = n.guided();
+        let mut bad_map = |field: &[f32], map| {
+            n.handle(
+                AsvInput::Guidance {
+                    map,
+                    stamp: Stamp::from_secs_f64(t),
+                    field,
+                },
+                out,
+            );
+        };
+        let kind = match b {
+            Bad::ShortMap | Bad::NanMap if !guided => {
+                // An unguided planner does not read the maps at all.
+                bad_map(&[0.5; 3], GuideMap::Estimate);
+                return None;
+            }
+            Bad::ShortMap => {
+                bad_map(&[0.5; 99], GuideMap::Estimate);
+                RejectKind::Malformed
+            }
+            Bad::NanMap => {
+                let mut f = vec![0.5; 100];
+                f[17] = f32::NAN;
+                bad_map(&f, GuideMap::Idleness);
+                RejectKind::OutOfRange
+            }
+            Bad::StrangerPose => {
+                n.handle(AsvInput::Poses(&[pose(AgentId::asv(7), t, 1, 1)]), out);
+                RejectKind::UnknownAgent
+            }
+            Bad::PoseOffMap => {
+                n.handle(AsvInput::Poses(&[pose(a1, t, 10, 3)]), out);
+                RejectKind::OffMap
+            }
+            Bad::FuturePose => {
+                n.handle(AsvInput::Poses(&[pose(a1, t + 1e4, 1, 1)]), out);
+                RejectKind::Future
+            }
+            Bad::NanPose => {
+                let mut p = pose(a1, t, 1, 1);
+                p.yaw = f64::NAN;
+                n.handle(AsvInput::Poses(&[p]), out);
+                RejectKind::NonFinite
+            }
+            Bad::StrangerClaim => {
+                n.handle(AsvInput::Claim(&claim(AgentId::asv(9), 1, 1, 0.0)), out);
+                RejectKind::UnknownAgent
+            }
+            Bad::ClaimOffMap => {
+                n.handle(AsvInput::Claim(&claim(a1, -1, 0, 0.0)), out);
+                RejectKind::OffMap
+            }
+            Bad::NanClaim => {
+                n.handle(AsvInput::Claim(&claim(a1, 1, 1, f64::NAN)), out);
+                RejectKind::NonFinite
+            }
+        };
+        Some(kind)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// A lockstep planner (random mover or greedy) fed a clean stream, and the same
+        /// stream with bad inputs mixed in: each bad input refused for its own reason, and
+        /// the goals, claims and what the planner holds of the others identical to the clean
+        /// run's.
+        #[test]
+        fn bad_input_leaves_the_decisions_identical(
+            guided in proptest::bool::ANY,
+            clean in proptest::collection::vec((0usize..100, 0usize..100), 1..25),
+            noise in proptest::collection::vec((bad(), 0usize..25), 0..25),
+        ) {
+            let make = || {
+                let planner = if guided { AsvPlanner::Greedy } else { AsvPlanner::Random };
+                let mut n = AsvNode::new(
+                    loaded(),
+                    Roster::simulated(2, 1),
+                    AsvParams { planner, ..AsvParams::default() },
+                    config(AgentId::asv(0), true),
+                );
+                n.handle(AsvInput::Time(Stamp::ZERO), &mut Vec::new());
+                n
+            };
+            let decisions = |out: &[AsvOutput]| -> Vec<AsvOutput> {
+                out.iter().filter(|o| !matches!(o, AsvOutput::Rejected(_))).cloned().collect()
+            };
+            let mut reference = make();
+            let mut clean_out = Vec::new();
+            for (i, &cells) in clean.iter().enumerate() {
+                feed(&mut reference, i, cells, &mut clean_out);
+            }
+            proptest::prop_assert_eq!(decisions(&clean_out).len(), clean_out.len(), "a clean run refuses nothing");
+            proptest::prop_assert_eq!(goals(&clean_out).len(), clean.len(), "a goal every state");
+
+            let mut fuzzed = make();
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            for (i, &cells) in clean.iter().enumerate() {
+                for &(b, _) in noise.iter().filter(|n| n.1 % clean.len() == i) {
+                    want.extend(inject(&mut fuzzed, b, i, &mut got));
+                }
+                feed(&mut fuzzed, i, cells, &mut got);
+            }
+            let mut refused: Vec<RejectKind> = got
+                .iter()
+                .filter_map(|o| match o {
+                    AsvOutput::Rejected(r) => Some(r.kind),
+                    _ => None,
+                })
+                .collect();
+            let key = |k: &RejectKind| format!("{k:?}");
+            refused.sort_by_key(key);
+            want.sort_by_key(key);
+            proptest::prop_assert_eq!(refused, want);
+            proptest::prop_assert_eq!(decisions(&got), decisions(&clean_out));
+            proptest::prop_assert_eq!(fuzzed.claims(), reference.claims());
+            proptest::prop_assert_eq!(fuzzed.goal(), reference.goal());
+        }
     }
 }

@@ -193,17 +193,13 @@ impl DroneNode {
                 };
                 out.extend(refused.into_iter().map(DroneOutput::Rejected));
                 for p in &poses {
-                    if p.agent != self.cfg.agent {
+                    if let Err(r) = p.check(&self.roster, &self.loaded.map) {
+                        out.push(DroneOutput::Rejected(r));
                         continue;
                     }
-                    if !self.loaded.map.contains(p.cell) {
-                        out.push(DroneOutput::Rejected(Reject::new(
-                            RejectKind::OffMap,
-                            format!("pose of {} at {} is off the map", p.agent, p.cell),
-                        )));
-                        continue;
+                    if p.agent == self.cfg.agent {
+                        self.own_pose(*p, out);
                     }
-                    self.own_pose(*p, out);
                 }
             }
             DroneInput::Fix { stamp, at } => match self.helm.fix(&self.loaded.georef, stamp, at) {
@@ -214,8 +210,17 @@ impl DroneNode {
                 Err(r) => out.push(DroneOutput::Rejected(r)),
             },
             DroneInput::Claim(c) => {
-                if c.agent.kind == AgentKind::Drone && c.agent != self.cfg.agent {
-                    self.claims.insert(c.agent, c.cell);
+                // Its own claim (a bus that echoes) is no news.
+                if c.agent == self.cfg.agent {
+                    return;
+                }
+                match c.check(&self.roster, &self.loaded.map) {
+                    // Only the other drones' goals are taken: ASVs see other cells.
+                    Ok(()) if c.agent.kind == AgentKind::Drone => {
+                        self.claims.insert(c.agent, c.cell);
+                    }
+                    Ok(()) => {}
+                    Err(r) => out.push(DroneOutput::Rejected(r)),
                 }
             }
             DroneInput::Guidance { map, stamp, field } => {
@@ -349,20 +354,25 @@ mod tests {
     use std::sync::Arc;
 
     fn node(noise: NoiseKind) -> DroneNode {
+        let params = DroneParams {
+            noise,
+            ..DroneParams::default()
+        };
+        node_of(&params, Roster::simulated(1, 1))
+    }
+
+    /// `drone_0`'s node of `roster` on a 5×5 pond, its fleet's time known to be 0.
+    fn node_of(params: &DroneParams, roster: Roster) -> DroneNode {
         let map = GridMap::from_text(&"1 1 1 1 1\n".repeat(5)).unwrap();
         let loaded = LoadedMap {
             georef: Georeference::unreferenced(10.0, 5, 5).unwrap(),
             map: Arc::new(map),
             description: "pond".into(),
         };
-        let params = DroneParams {
-            noise,
-            ..DroneParams::default()
-        };
         let mut n = DroneNode::new(
             loaded,
-            Roster::simulated(1, 1),
-            &params,
+            roster,
+            params,
             DroneConfig {
                 agent: AgentId::drone(0),
                 lockstep: true,
@@ -458,5 +468,314 @@ mod tests {
         assert!(out.is_empty(), "not before the flight's time");
         n.handle(DroneInput::Poses(&[at(flight, goal.cell)]), &mut out);
         assert!(matches!(out[0], DroneOutput::Goal(_)));
+    }
+
+    /// A well-formed input the camera node must refuse, for the fuzzing below.
+    #[derive(Clone, Copy, Debug)]
+    enum Bad {
+        /// A capture of another drone on this drone's camera.
+        OtherCapture,
+        /// A capture already filtered.
+        FilteredCapture,
+        /// A capture of the wrong footprint.
+        WrongSize,
+        /// A capture centred off the map.
+        CaptureOffMap,
+        /// A capture holding a value above 1.
+        BrightCapture,
+        /// A capture holding a NaN.
+        NanCapture,
+        /// The drone's pose off the map.
+        PoseOffMap,
+        /// The drone's pose stamped beyond the horizon.
+        FuturePose,
+        /// A pose of a vehicle the fleet does not have.
+        StrangerPose,
+        /// A pose with a NaN position.
+        NanPose,
+        /// A claim of a vehicle the fleet does not have.
+        StrangerClaim,
+        /// The other drone's claim promising infinity.
+        InfiniteClaim,
+        /// The other drone's claim of a goal off the map.
+        ClaimOffMap,
+        /// An estimate of the wrong size (guided planners only).
+        ShortMap,
+        /// A total idleness map holding a negative value (guided planners only).
+        NegativeMap,
+    }
+
+    fn bad() -> impl proptest::strategy::Strategy<Value = Bad> {
+        use proptest::prelude::*;
+        proptest::sample::select(vec![
+            Bad::OtherCapture,
+            Bad::FilteredCapture,
+            Bad::WrongSize,
+            Bad::CaptureOffMap,
+            Bad::BrightCapture,
+            Bad::NanCapture,
+            Bad::PoseOffMap,
+            Bad::FuturePose,
+            Bad::StrangerPose,
+            Bad::NanPose,
+            Bad::StrangerClaim,
+            Bad::InfiniteClaim,
+            Bad::ClaimOffMap,
+            Bad::ShortMap,
+            Bad::NegativeMap,
+        ])
+        .boxed()
+    }
+
+    /// The fuzzed node: two drones on a 5×5 pond, fog on the camera, random or guided.
+    fn fleet_node(guided: bool) -> DroneNode {
+        let params = DroneParams {
+            noise: NoiseKind::Mean,
+            planner: if guided {
+                DronePlanner::Idleness
+            } else {
+                DronePlanner::Random
+            },
+            ..DroneParams::default()
+        };
+        node_of(&params, Roster::simulated(1, 2))
+    }
+
+    fn at(a: AgentId, t: f64, c: Cell) -> VehiclePose {
+        VehiclePose {
+            agent: a,
+            stamp: Stamp::from_secs_f64(t),
+            cell: c,
+            position: Enu::new(0.0, 0.0),
+            yaw: 0.0,
+        }
+    }
+
+    fn capture(n: &DroneNode, i: usize, centre: Cell) -> SnapshotReport {
+        let field: Vec<f32> = (0..25).map(|k| ((k * 3 + i) % 10) as f32 / 9.0).collect();
+        SnapshotReport {
+            agent: AgentId::drone(0),
+            stamp: Stamp::from_secs_f64(1000.0 * i as f64),
+            sequence: i as u32,
+            filter: NoiseKind::NoNoise,
+            patch: Patch::read(&n.map().map, &field, Square::new(3).unwrap(), centre),
+        }
+    }
+
+    /// One state of the clean stream, 1,000 s apart so that the drone is due at each: the
+    /// time, its capture, the other drone's claim, its pose and, guided, the state's maps.
+    fn feed(n: &mut DroneNode, i: usize, cells: (usize, usize), out: &mut Vec<DroneOutput>) {
+        let t = 1000.0 * i as f64;
+        let (own, other) = (
+            Cell::new((cells.0 / 5) as i32, (cells.0 % 5) as i32),
+            Cell::new((cells.1 / 5) as i32, (cells.1 % 5) as i32),
+        );
+        n.handle(DroneInput::Time(Stamp::from_secs_f64(t)), out);
+        let c = capture(n, i, own);
+        n.handle(DroneInput::Capture(&c), out);
+        n.handle(
+            DroneInput::Claim(&Claim {
+                agent: AgentId::drone(1),
+                stamp: Stamp::from_secs_f64(t),
+                cell: other,
+                score: 0.0,
+            }),
+            out,
+        );
+        n.handle(
+            DroneInput::Poses(&[at(AgentId::asv(0), t, other), at(AgentId::drone(0), t, own)]),
+            out,
+        );
+        if n.guided() {
+            let importance: Vec<f32> = (0..25).map(|k| ((k * 7 + i) % 11) as f32 / 10.0).collect();
+            let idleness: Vec<f32> = (0..25).map(|k| ((k + 2 * i) % 5) as f32 / 4.0).collect();
+            for (map, field) in [
+                (GuideMap::Estimate, &importance),
+                (GuideMap::Idleness, &idleness),
+            ] {
+                n.handle(
+                    DroneInput::Guidance {
+                        map,
+                        stamp: Stamp::from_secs_f64(t),
+                        field,
+                    },
+                    out,
+                );
+            }
+        }
+    }
+
+    /// Sends `b` at state `i`; the refusal it must get, if the node reads that input.
+    fn inject(
+        n: &mut DroneNode,
+        b: Bad,
+        i: usize,
+        out: &mut Vec<DroneOutput>,
+    ) -> Option<RejectKind> {
+        let t = 1000.0 * i as f64;
+        let (d0, d1) = (AgentId::drone(0), AgentId::drone(1));
+        let good = capture(n, i, Cell::new(2, 2));
+        let claim = |agent, cell, score| Claim {
+            agent,
+            stamp: Stamp::from_secs_f64(t),
+            cell,
+            score,
+        };
+        let kind = match b {
+            Bad::OtherCapture => {
+                n.handle(
+                    DroneInput::Capture(&SnapshotReport { agent: d1, ..good }),
+                    out,
+                );
+                RejectKind::UnknownAgent
+            }
+            Bad::FilteredCapture => {
+                n.handle(
+                    DroneInput::Capture(&SnapshotReport {
+                        filter: NoiseKind::Mean,
+                        ..good
+                    }),
+                    out,
+                );
+                RejectKind::WrongFilter
+            }
+            Bad::WrongSize => {
+                let mut c = good;
+                c.patch.values.pop();
+                n.handle(DroneInput::Capture(&c), out);
+                RejectKind::WrongSize
+            }
+            Bad::CaptureOffMap => {
+                let mut c = good;
+                c.patch.centre = Cell::new(7, 2);
+                n.handle(DroneInput::Capture(&c), out);
+                RejectKind::OffMap
+            }
+            Bad::BrightCapture | Bad::NanCapture => {
+                let mut c = good;
+                c.patch.values[4] = if matches!(b, Bad::NanCapture) {
+                    f32::NAN
+                } else {
+                    2.0
+                };
+                n.handle(DroneInput::Capture(&c), out);
+                RejectKind::OutOfRange
+            }
+            Bad::PoseOffMap => {
+                n.handle(DroneInput::Poses(&[at(d0, t, Cell::new(0, -1))]), out);
+                RejectKind::OffMap
+            }
+            Bad::FuturePose => {
+                n.handle(DroneInput::Poses(&[at(d0, t + 2e6, Cell::new(1, 1))]), out);
+                RejectKind::Future
+            }
+            Bad::StrangerPose => {
+                n.handle(
+                    DroneInput::Poses(&[at(AgentId::drone(6), t, Cell::new(1, 1))]),
+                    out,
+                );
+                RejectKind::UnknownAgent
+            }
+            Bad::NanPose => {
+                let mut p = at(d0, t, Cell::new(1, 1));
+                p.position.x = f64::NAN;
+                n.handle(DroneInput::Poses(&[p]), out);
+                RejectKind::NonFinite
+            }
+            Bad::StrangerClaim => {
+                n.handle(
+                    DroneInput::Claim(&claim(AgentId::drone(3), Cell::new(1, 1), 0.0)),
+                    out,
+                );
+                RejectKind::UnknownAgent
+            }
+            Bad::InfiniteClaim => {
+                n.handle(
+                    DroneInput::Claim(&claim(d1, Cell::new(1, 1), f64::INFINITY)),
+                    out,
+                );
+                RejectKind::NonFinite
+            }
+            Bad::ClaimOffMap => {
+                n.handle(DroneInput::Claim(&claim(d1, Cell::new(5, 0), 0.0)), out);
+                RejectKind::OffMap
+            }
+            Bad::ShortMap | Bad::NegativeMap => {
+                let field = if matches!(b, Bad::ShortMap) {
+                    vec![0.5; 24]
+                } else {
+                    vec![-0.5; 25]
+                };
+                let map = if matches!(b, Bad::ShortMap) {
+                    GuideMap::Estimate
+                } else {
+                    GuideMap::Idleness
+                };
+                n.handle(
+                    DroneInput::Guidance {
+                        map,
+                        stamp: Stamp::from_secs_f64(t),
+                        field: &field,
+                    },
+                    out,
+                );
+                if !n.guided() {
+                    return None; // an unguided planner does not read the maps
+                }
+                if matches!(b, Bad::ShortMap) {
+                    RejectKind::Malformed
+                } else {
+                    RejectKind::OutOfRange
+                }
+            }
+        };
+        Some(kind)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// A lockstep camera node (random or idleness planner) fed a clean stream, and the
+        /// same stream with bad inputs mixed in: each bad input refused for its own reason,
+        /// and the snapshots, goals and claims identical to the clean run's.
+        #[test]
+        fn bad_input_leaves_the_snapshots_and_decisions_identical(
+            guided in proptest::bool::ANY,
+            clean in proptest::collection::vec((0usize..25, 0usize..25), 1..25),
+            noise in proptest::collection::vec((bad(), 0usize..25), 0..25),
+        ) {
+            let kept = |out: &[DroneOutput]| -> Vec<DroneOutput> {
+                out.iter().filter(|o| !matches!(o, DroneOutput::Rejected(_))).cloned().collect()
+            };
+            let mut reference = fleet_node(guided);
+            let mut clean_out = Vec::new();
+            for (i, &cells) in clean.iter().enumerate() {
+                feed(&mut reference, i, cells, &mut clean_out);
+            }
+            proptest::prop_assert_eq!(kept(&clean_out).len(), clean_out.len(), "a clean run refuses nothing");
+            let decided = clean_out.iter().filter(|o| matches!(o, DroneOutput::Goal(_))).count();
+            proptest::prop_assert_eq!(decided, clean.len(), "a goal every state");
+
+            let mut fuzzed = fleet_node(guided);
+            let (mut want, mut got) = (Vec::new(), Vec::new());
+            for (i, &cells) in clean.iter().enumerate() {
+                for &(b, _) in noise.iter().filter(|n| n.1 % clean.len() == i) {
+                    want.extend(inject(&mut fuzzed, b, i, &mut got));
+                }
+                feed(&mut fuzzed, i, cells, &mut got);
+            }
+            let mut refused: Vec<RejectKind> = got
+                .iter()
+                .filter_map(|o| match o {
+                    DroneOutput::Rejected(r) => Some(r.kind),
+                    _ => None,
+                })
+                .collect();
+            let key = |k: &RejectKind| format!("{k:?}");
+            refused.sort_by_key(key);
+            want.sort_by_key(key);
+            proptest::prop_assert_eq!(refused, want);
+            proptest::prop_assert_eq!(kept(&got), kept(&clean_out));
+        }
     }
 }

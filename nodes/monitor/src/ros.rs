@@ -28,7 +28,7 @@ use hetpatrol_world::WorldParams;
 
 use crate::liveness::Change;
 use crate::markers::View;
-use crate::{MonitorInput, MonitorNode};
+use crate::{MonitorInput, MonitorNode, MonitorOutput};
 
 enum In {
     Metrics(FleetMetrics),
@@ -77,6 +77,10 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     let truth = node.subscription(&topics::GROUND_TRUTH, None)?;
     let tf = node.subscription(&topics::TF, None)?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
+    match seen.lock() {
+        Ok(mut c) => c.watch(map.clone(), roster.clone()),
+        Err(p) => p.into_inner().watch(map.clone(), roster.clone()),
+    }
     let mut goals = Vec::new();
     let mut paths = BTreeMap::new();
     for a in roster.agents() {
@@ -111,7 +115,17 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     // timer fires and at the end, not on every update, which would cost the fleet a
     // deserialisation of every map of every state.
     let grids = [&estimate, &asv, &total, &truth];
-    let read_grids = |core: &mut MonitorNode| {
+    // What the core gave back for an input on `topic`: refusals counted, progress printed.
+    let answer = |topic: &str, out: &mut Vec<MonitorOutput>| {
+        for o in out.drain(..) {
+            match o {
+                MonitorOutput::Rejected(r) => rejects.refuse(&name, topic, &r),
+                MonitorOutput::Progress(l) if !quiet => println!("{l}"),
+                MonitorOutput::Progress(_) => {}
+            }
+        }
+    };
+    let read_grids = |core: &mut MonitorNode, out: &mut Vec<MonitorOutput>| {
         for (k, sub) in grids.iter().enumerate() {
             let mut latest = None;
             while let Ok(Some((g, _))) = sub.inner().take() {
@@ -120,16 +134,27 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
             let Some(g) = latest else { continue };
             match cv::field_from_array(&map, &g) {
                 Ok(f) => {
-                    core.handle(match k {
+                    let input = match k {
                         0 => MonitorInput::Estimate(&f),
                         1 => MonitorInput::AsvIdleness(&f),
                         2 => MonitorInput::TotalIdleness(&f),
                         _ => MonitorInput::Truth(&f),
-                    });
+                    };
+                    core.handle(input, out);
+                    answer(sub.topic(), out);
                 }
                 Err(r) => rejects.refuse(&name, sub.topic(), &r),
             }
         }
+    };
+    // A TF message's poses: those the conversion refused are counted, the rest go to the core.
+    let take_tf = |core: &mut MonitorNode, m: &TFMessage, out: &mut Vec<MonitorOutput>| {
+        let (poses, refused) = cv::poses_from_tf(&georef, m);
+        for r in &refused {
+            rejects.refuse(&name, topics::TF.name, r);
+        }
+        core.handle(MonitorInput::Poses(&poses), out);
+        answer(topics::TF.name, out);
     };
     let mut inputs = Inputs::new().serve(served);
     inputs.add(&metrics, In::Metrics);
@@ -142,43 +167,45 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     let clock = WallClock::new();
     let mut last_read = f64::NEG_INFINITY;
     let mut last_draw = f64::NEG_INFINITY;
+    let mut out = Vec::new();
     inputs.run(&setup.shutdown, |item| {
         let mut core = match seen.lock() {
             Ok(c) => c,
             Err(p) => p.into_inner(),
         };
         let now = clock.secs();
-        core.handle(MonitorInput::Wall(now));
+        core.handle(MonitorInput::Wall(now), &mut out);
+        out.clear();
         if now - last_read >= GRID_PERIOD_S {
             last_read = now;
-            read_grids(&mut core);
+            read_grids(&mut core, &mut out);
         }
-        let line = match item {
-            Incoming::Msg(In::Metrics(m)) => core.handle(MonitorInput::Metrics(&report_of(&m))),
-            Incoming::Msg(In::Tf(m)) => {
-                core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0))
+        match item {
+            Incoming::Msg(In::Metrics(m)) => {
+                core.handle(MonitorInput::Metrics(&report_of(&m)), &mut out);
+                answer(topics::FLEET_METRICS.name, &mut out);
             }
+            Incoming::Msg(In::Tf(m)) => take_tf(&mut core, &m, &mut out),
             Incoming::Msg(In::Statuses(m)) => {
                 for s in &m.status {
-                    core.handle(MonitorInput::Status(&s.hardware_id));
+                    core.handle(MonitorInput::Status(&s.hardware_id), &mut out);
                 }
-                None
+                answer(topics::DIAGNOSTICS.name, &mut out);
             }
-            Incoming::Msg(In::Goal(a, m)) => match cv::goal_from_msg(&georef, a, &m) {
-                Ok(g) => core.handle(MonitorInput::Goal(a, georef.cell_to_enu(g.cell))),
-                Err(r) => {
-                    rejects.refuse(&name, &format!("/{a}/goal"), &r);
-                    None
+            Incoming::Msg(In::Goal(a, m)) => {
+                let topic = format!("/{a}/goal");
+                match cv::goal_from_msg(&georef, a, &m) {
+                    Ok(g) => {
+                        core.handle(MonitorInput::Goal(a, georef.cell_to_enu(g.cell)), &mut out);
+                        answer(&topic, &mut out);
+                    }
+                    Err(r) => rejects.refuse(&name, &topic, &r),
                 }
-            },
+            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error);
-                None
             }
-            Incoming::Tick => None,
-        };
-        if let Some(l) = line.filter(|_| !quiet) {
-            println!("{l}");
+            Incoming::Tick => {}
         }
         for c in core.take_changes() {
             match c {
@@ -200,14 +227,15 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     };
     // A launch stops the monitor once it has the last state's metrics; poses of the last
     // states may still wait in the reader, and the trails must hold them too.
+    let mut out = Vec::new();
     for m in tf
         .drain(Duration::from_millis(50), Duration::from_secs(1))
         .into_iter()
         .flatten()
     {
-        core.handle(MonitorInput::Poses(&cv::poses_from_tf(&georef, &m).0));
+        take_tf(&mut core, &m, &mut out);
     }
-    read_grids(&mut core);
+    read_grids(&mut core, &mut out);
     draw(&core, wall_time(&clock));
     Ok(())
 }

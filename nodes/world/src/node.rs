@@ -444,7 +444,9 @@ impl WorldNode {
                 }
             }
             WorldInput::ExternalPose(p) => {
-                if self.roster.contains(p.agent) && !self.roster.is_simulated(p.agent) {
+                if let Err(r) = p.check(&self.roster, &self.loaded.map) {
+                    out.push(WorldOutput::Rejected(r));
+                } else if !self.roster.is_simulated(p.agent) {
                     if p.agent.is_asv() {
                         self.external.insert(p.agent, p.cell);
                         let cells: Vec<Cell> = self.external.values().copied().collect();
@@ -537,18 +539,8 @@ impl WorldNode {
     }
 
     fn claim(&mut self, c: Claim, out: &mut Vec<WorldOutput>) {
-        if !self.roster.contains(c.agent) {
-            out.push(WorldOutput::Rejected(Reject::new(
-                RejectKind::UnknownAgent,
-                format!("claim of {}, which is not in this fleet", c.agent),
-            )));
-            return;
-        }
-        if !c.score.is_finite() {
-            out.push(WorldOutput::Rejected(Reject::new(
-                RejectKind::NonFinite,
-                format!("claim of {} promises {}", c.agent, c.score),
-            )));
+        if let Err(r) = c.check(&self.roster, &self.loaded.map) {
+            out.push(WorldOutput::Rejected(r));
             return;
         }
         self.heard.insert(c.agent, self.wall);
@@ -1303,5 +1295,187 @@ mod tests {
         .expect_err("rtf 0");
         assert!(e.to_string().contains("rtf"), "{e}");
         let _ = MapSource::embedded();
+    }
+
+    /// A well-formed input the world must refuse, or must not take for the current state's,
+    /// for the fuzzing below.
+    #[derive(Clone, Copy, Debug)]
+    enum Bad {
+        /// A goal for a vehicle the fleet does not have.
+        StrangerGoal,
+        /// A goal off the map.
+        GoalOffMap,
+        /// A goal on land.
+        GoalOnLand,
+        /// A goal for a state the world has not reached.
+        FutureGoal,
+        /// A claim of a vehicle the fleet does not have.
+        StrangerClaim,
+        /// A claim promising NaN.
+        NanClaim,
+        /// A claim of a goal off the map.
+        ClaimOffMap,
+        /// A simulated vehicle's pose, as if it were a real one.
+        SimulatedAsExternal,
+        /// An external pose of a vehicle the fleet does not have.
+        StrangerExternal,
+        /// An estimate and idleness maps of another state: not this state's answers.
+        OtherStatesAnswers,
+    }
+
+    fn bad() -> impl proptest::strategy::Strategy<Value = Bad> {
+        use proptest::prelude::*;
+        proptest::sample::select(vec![
+            Bad::StrangerGoal,
+            Bad::GoalOffMap,
+            Bad::GoalOnLand,
+            Bad::FutureGoal,
+            Bad::StrangerClaim,
+            Bad::NanClaim,
+            Bad::ClaimOffMap,
+            Bad::SimulatedAsExternal,
+            Bad::StrangerExternal,
+            Bad::OtherStatesAnswers,
+        ])
+        .boxed()
+    }
+
+    /// Sends `b` to the world; the refusal it must get, if any.
+    fn inject(n: &mut WorldNode, b: Bad, out: &mut Vec<WorldOutput>) -> Option<RejectKind> {
+        let (a0, a1, s) = (AgentId::asv(0), AgentId::asv(1), n.stamp());
+        let goal = |agent, r, c| {
+            WorldInput::Goal(Goal {
+                agent,
+                stamp: s,
+                cell: Cell::new(r, c),
+            })
+        };
+        let claim = |agent, r, c, score| {
+            WorldInput::Claim(Claim {
+                agent,
+                stamp: s,
+                cell: Cell::new(r, c),
+                score,
+            })
+        };
+        let external = |agent| {
+            WorldInput::ExternalPose(VehiclePose {
+                agent,
+                stamp: s,
+                cell: Cell::new(2, 2),
+                position: Enu::new(25.0, 35.0),
+                yaw: 0.0,
+            })
+        };
+        let (input, kind) = match b {
+            Bad::StrangerGoal => (goal(AgentId::asv(7), 1, 1), RejectKind::UnknownAgent),
+            Bad::GoalOffMap => (goal(a0, 6, 0), RejectKind::OffMap),
+            Bad::GoalOnLand => (goal(a1, 0, 7), RejectKind::NotWater),
+            Bad::FutureGoal => (
+                WorldInput::Goal(Goal {
+                    agent: a0,
+                    stamp: Stamp::from_secs_f64(s.as_secs_f64() + 1000.0),
+                    cell: Cell::new(2, 2),
+                }),
+                RejectKind::Future,
+            ),
+            Bad::StrangerClaim => (
+                claim(AgentId::drone(5), 1, 1, 0.0),
+                RejectKind::UnknownAgent,
+            ),
+            Bad::NanClaim => (claim(a0, 1, 1, f64::NAN), RejectKind::NonFinite),
+            Bad::ClaimOffMap => (claim(a1, -1, -1, 0.0), RejectKind::OffMap),
+            Bad::SimulatedAsExternal => (external(a0), RejectKind::UnknownAgent),
+            Bad::StrangerExternal => (external(AgentId::asv(8)), RejectKind::UnknownAgent),
+            Bad::OtherStatesAnswers => {
+                let other = Stamp::from_secs_f64(s.as_secs_f64() + 5.0);
+                n.handle(WorldInput::Estimate(other), out);
+                n.handle(WorldInput::Idleness(other), out);
+                n.handle(WorldInput::Advance, out);
+                return None;
+            }
+        };
+        n.handle(input, out);
+        n.handle(WorldInput::Advance, out);
+        Some(kind)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// A lockstep world (two ASVs and a drone, a lake with a land cell) answered by a clean
+        /// fleet, and the same fleet with bad inputs mixed in: each bad input refused for its
+        /// own reason, and every output (samples, captures, poses, truth, ticks) identical to
+        /// the clean run's.
+        #[test]
+        fn bad_input_leaves_the_world_identical(
+            clean in proptest::collection::vec(0usize..47, 1..40),
+            noise in proptest::collection::vec((bad(), 0usize..40), 0..30),
+        ) {
+            let lake = LAKE.replacen("1\n", "0\n", 1);
+            let map = GridMap::from_text(&lake).expect("valid");
+            let water: Vec<Cell> = (0..6)
+                .flat_map(|r| (0..8).map(move |c| Cell::new(r, c)))
+                .filter(|&c| map.is_water(c))
+                .collect();
+            proptest::prop_assert_eq!(water.len(), 47);
+            let make = || {
+                let loaded = LoadedMap {
+                    georef: Georeference::unreferenced(10.0, 6, 8).expect("ok"),
+                    map: Arc::new(map.clone()),
+                    description: "land in a corner".into(),
+                };
+                let mut n = WorldNode::new(loaded, &params(), WorldConfig::default()).expect("valid").0;
+                let mut out = Vec::new();
+                n.start(&mut out);
+                (n, out)
+            };
+            // Each vehicle owed a goal gets the next water cell of the stream, shifted by its
+            // index, so the vehicles go different ways.
+            let step = |n: &mut WorldNode, choice: usize, out: &mut Vec<WorldOutput>| {
+                let owed: Vec<AgentId> = n.barrier.as_ref().map(|b| b.goals.keys().copied().collect()).unwrap_or_default();
+                let goals: Vec<(AgentId, Cell)> = owed
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &a)| (a, water[(choice + 13 * k) % water.len()]))
+                    .collect();
+                let s = n.stamp();
+                answer(n, s, &goals, out);
+            };
+            let (mut reference, mut clean_out) = make();
+            for &choice in &clean {
+                step(&mut reference, choice, &mut clean_out);
+            }
+            let refused = |out: &[WorldOutput]| -> Vec<RejectKind> {
+                let mut v: Vec<RejectKind> = out
+                    .iter()
+                    .filter_map(|o| match o {
+                        WorldOutput::Rejected(r) => Some(r.kind),
+                        _ => None,
+                    })
+                    .collect();
+                v.sort_by_key(|k| format!("{k:?}"));
+                v
+            };
+            let kept = |out: &[WorldOutput]| -> Vec<WorldOutput> {
+                out.iter().filter(|o| !matches!(o, WorldOutput::Rejected(_))).cloned().collect()
+            };
+            proptest::prop_assert_eq!(refused(&clean_out), vec![]);
+            proptest::prop_assert_eq!(ticks(&clean_out).len(), clean.len() + 1, "one event a state");
+
+            let (mut fuzzed, mut got) = make();
+            let mut want = Vec::new();
+            for (i, &choice) in clean.iter().enumerate() {
+                for &(b, _) in noise.iter().filter(|n| n.1 % clean.len() == i) {
+                    want.extend(inject(&mut fuzzed, b, &mut got));
+                }
+                step(&mut fuzzed, choice, &mut got);
+            }
+            want.sort_by_key(|k| format!("{k:?}"));
+            proptest::prop_assert_eq!(refused(&got), want);
+            proptest::prop_assert_eq!(kept(&got), kept(&clean_out));
+            proptest::prop_assert_eq!(fuzzed.truth(), reference.truth());
+            proptest::prop_assert_eq!(fuzzed.stamp(), reference.stamp());
+        }
     }
 }
