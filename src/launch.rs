@@ -413,6 +413,28 @@ pub fn run_in_process(
     // The world is the first; its end is the fleet's.
     let mut handles = handles.into_iter();
     let (_, world_handle) = handles.next().ok_or_else(|| anyhow!("no world node"))?;
+    let handles: Vec<_> = handles.collect();
+    // A node that stops before the world ends the launch at once: nothing restarts a thread,
+    // and a lockstep world would wait for it until interrupted.
+    while !world_handle.is_finished() {
+        if let Some((what, _)) = handles.iter().find(|(_, h)| h.is_finished()) {
+            if !shutdown.requested() {
+                shutdown.request();
+                let what = what.clone();
+                let k = handles.iter().position(|(w, _)| *w == what).unwrap_or(0);
+                let (_, h) = handles
+                    .into_iter()
+                    .nth(k)
+                    .ok_or_else(|| anyhow!("{what}"))?;
+                return Err(match h.join() {
+                    Ok(Err(e)) => anyhow!(e).context(format!("{what} stopped before the end")),
+                    Ok(Ok(_)) => anyhow!("{what} stopped before the end"),
+                    Err(_) => anyhow!("{what} panicked"),
+                });
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
     let world = world_handle.join();
     let world = match world {
         Ok(Ok(Finished::World(w))) => Some(w),

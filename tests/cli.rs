@@ -605,3 +605,51 @@ fn the_live_view_serves_the_page_the_metrics_and_the_render() {
     assert!(html.contains("/frame.png") && html.contains("/metrics.json"));
     assert!(missing.expect("an answer").0.contains("404"));
 }
+
+/// A hub that cannot start (here the estimator, its VAE-UNet weights missing) ends a launch in
+/// threads at once with its reason, where the lockstep world would otherwise wait for its
+/// estimate until interrupted (domain 213, loopback only).
+#[test]
+fn a_hub_that_cannot_start_ends_the_launch_with_its_reason() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
+        .args([
+            "launch",
+            "--domain",
+            "213",
+            "--quiet",
+            "--events",
+            "20",
+            "--rtf",
+            "0",
+            "--estimator",
+            "vae",
+            "-p",
+            "estimator:models_dir:=/nonexistent/models",
+        ])
+        .env("HETPATROL_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run hetpatrol");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the launch was still waiting 60 s after its estimator failed");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().expect("stderr"), &mut err)
+        .expect("stderr");
+    assert!(!status.success(), "{err}");
+    assert!(err.contains("stopped before the end"), "{err}");
+    assert!(
+        err.contains("not found"),
+        "the estimator's own reason: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
