@@ -608,14 +608,14 @@ fn the_live_view_serves_the_page_the_metrics_and_the_render() {
 
 /// A hub that cannot start (here the estimator, its VAE-UNet weights missing) ends a launch in
 /// threads at once with its reason, where the lockstep world would otherwise wait for its
-/// estimate until interrupted (domain 213, loopback only).
+/// estimate until interrupted (domain 214, loopback only).
 #[test]
 fn a_hub_that_cannot_start_ends_the_launch_with_its_reason() {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
         .args([
             "launch",
             "--domain",
-            "213",
+            "214",
             "--quiet",
             "--events",
             "20",
