@@ -413,19 +413,14 @@ pub fn run_in_process(
     // The world is the first; its end is the fleet's.
     let mut handles = handles.into_iter();
     let (_, world_handle) = handles.next().ok_or_else(|| anyhow!("no world node"))?;
-    let handles: Vec<_> = handles.collect();
+    let mut handles: Vec<_> = handles.collect();
     // A node that stops before the world ends the launch at once: nothing restarts a thread,
     // and a lockstep world would wait for it until interrupted.
     while !world_handle.is_finished() {
-        if let Some((what, _)) = handles.iter().find(|(_, h)| h.is_finished()) {
-            if !shutdown.requested() {
+        if !shutdown.requested() {
+            if let Some(k) = handles.iter().position(|(_, h)| h.is_finished()) {
                 shutdown.request();
-                let what = what.clone();
-                let k = handles.iter().position(|(w, _)| *w == what).unwrap_or(0);
-                let (_, h) = handles
-                    .into_iter()
-                    .nth(k)
-                    .ok_or_else(|| anyhow!("{what}"))?;
+                let (what, h) = handles.swap_remove(k);
                 return Err(match h.join() {
                     Ok(Err(e)) => anyhow!(e).context(format!("{what} stopped before the end")),
                     Ok(Ok(_)) => anyhow!("{what} stopped before the end"),

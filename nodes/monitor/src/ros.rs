@@ -77,10 +77,9 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     let truth = node.subscription(&topics::GROUND_TRUTH, None)?;
     let tf = node.subscription(&topics::TF, None)?;
     let roster = world.roster().map_err(|e| Error::Setup(e.to_string()))?;
-    match seen.lock() {
-        Ok(mut c) => c.watch(map.clone(), roster.clone()),
-        Err(p) => p.into_inner().watch(map.clone(), roster.clone()),
-    }
+    seen.lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .watch(map.clone(), roster.clone());
     let mut goals = Vec::new();
     let mut paths = BTreeMap::new();
     for a in roster.agents() {
