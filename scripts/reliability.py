@@ -228,9 +228,13 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
             raise RuntimeError(f"soak {label}: launch failed: {''.join(err[-20:])}")
         return time.time() - t0, samples, read_csv(csv), "".join(err)
 
-    cal = 2000
+    # The rate from two runs, so that the start (discovery, loading the model) does not count
+    # against it: at 300 events a second a 2,000-event run is mostly its start.
+    cal = 20000 if estimator == "miopic" else 2000
+    short, _, _, _ = run(cal // 10)
     wall, _, _, _ = run(cal)
-    events = max(cal, int(cal / wall * seconds))
+    rate = (cal - cal // 10) / max(wall - short, 1e-3)
+    events = max(cal, int(rate * seconds))
     wall, samples, csv, err = run(events, every=60 if seconds >= 600 else seconds / 10)
     series = ROOT / "target" / "reliability" / f"soak-{estimator}.csv"
     series.write_text("seconds,rss_kib\n" + "".join(f"{t:.1f},{kb}\n" for t, kb in samples))
@@ -317,9 +321,19 @@ def main():
             elif part == "order":
                 order_run(rows)
             elif part == "soak":
-                soak(work, rows, a.soak, "miopic", f"{a.soak / 60:.0f} min, miopic")
+                # --soak 0 or --vae-soak 0 skips that run and keeps its row from the run before.
+                ran = []
+                if a.soak > 0:
+                    soak(work, rows, a.soak, "miopic", f"{a.soak / 60:.0f} min, miopic")
+                    ran.append("miopic")
                 if a.vae_soak > 0:
                     soak(work, rows, a.vae_soak, "vae", f"{a.vae_soak / 60:.0f} min, shipped VAE-UNet")
+                    ran.append("VAE")
+                before = store / "soak.json"
+                if before.exists():
+                    kept = [r for r in json.loads(before.read_text())["rows"]
+                            if not any(k in r["case"] for k in ran)]
+                    rows = kept + rows
             elif part == "fuzz":
                 named = [t for t in a.fuzz_targets.split(",") if t]
                 fuzz(rows, a.fuzz_runs, named)

@@ -270,6 +270,9 @@ pub struct Topic<T> {
     pub scope: Scope,
     /// Which QoS preset it uses.
     pub qos: QosClass,
+    /// How many samples each writer of the topic keeps at most, and may have unacknowledged,
+    /// where the topic needs a tighter bound than its class: see [`Topic::retaining`].
+    pub retained: Option<usize>,
     _type: PhantomData<fn() -> T>,
 }
 
@@ -280,8 +283,22 @@ impl<T> Topic<T> {
             name,
             scope,
             qos,
+            retained: None,
             _type: PhantomData,
         }
+    }
+
+    /// The topic with writers that keep at most `n` samples.
+    ///
+    /// A reliable DDS writer keeps what its readers have not acknowledged, and one without any
+    /// reader keeps up to its resource limit, however shallow its history: for a view-only
+    /// topic of large messages, sent every second whether anyone looks or not, that is most
+    /// of a node's memory. A late joiner of such a topic needs only the newest sample, so its
+    /// writers keep a few. The same bound is the number of unacknowledged samples after which
+    /// a write waits for its readers, so it suits only topics no node of the fleet waits on.
+    pub const fn retaining(mut self, n: usize) -> Self {
+        self.retained = Some(n);
+        self
     }
 
     /// One absolute topic for the whole system.
@@ -338,7 +355,10 @@ impl<T> Copy for Topic<T> {}
 
 impl<T> PartialEq for Topic<T> {
     fn eq(&self, other: &Self) -> bool {
-        self.name == other.name && self.scope == other.scope && self.qos == other.qos
+        self.name == other.name
+            && self.scope == other.scope
+            && self.qos == other.qos
+            && self.retained == other.retained
     }
 }
 
@@ -351,6 +371,7 @@ impl<T> fmt::Debug for Topic<T> {
             .field("type", &std::any::type_name::<T>())
             .field("scope", &self.scope)
             .field("qos", &self.qos)
+            .field("retained", &self.retained)
             .finish()
     }
 }
@@ -376,6 +397,11 @@ impl TopicSpec {
         format!("{}/msg/{}", self.package, self.type_name)
     }
 }
+
+/// Samples a writer of a view-only topic keeps ([`Topic::retaining`]): the monitor's paths
+/// and markers, up to a thousand poses each and sent every second. Eight seconds of a reader
+/// that does not acknowledge before the monitor's writes wait for it.
+pub const VIEW_RETAINED: usize = 8;
 
 const fn vehicle<T>(name: &'static str, qos: QosClass) -> Topic<T> {
     Topic::new(name, Scope::Vehicle, qos)
@@ -459,7 +485,8 @@ pub const FLEET_METRICS: Topic<FleetMetrics> = Topic::global("/fleet/metrics", Q
 
 /// The fleet for rviz2: every vehicle's shape, label, trail, camera square and goal
 /// (`hetpatrol_monitor::markers`), from the monitor about once a second.
-pub const MARKERS: Topic<MarkerArray> = Topic::global("/fleet/markers", QosClass::Map);
+pub const MARKERS: Topic<MarkerArray> =
+    Topic::global("/fleet/markers", QosClass::Map).retaining(VIEW_RETAINED);
 
 /// Every node's health once a second: refused messages per topic and reason, message rates,
 /// the mode (`hetpatrol_shell::diagnostics`). Volatile, as `diagnostic_updater` publishes it.
@@ -489,7 +516,7 @@ pub const SNAPSHOT: Topic<DroneSnapshot> = Topic::new("snapshot", Scope::Drone, 
 pub const GOAL: Topic<PoseStamped> = vehicle("goal", QosClass::Command);
 
 /// A vehicle's track as the monitor saw it (`/asv_0/path`): cell centres in `map`.
-pub const PATH: Topic<Path> = vehicle("path", QosClass::Map);
+pub const PATH: Topic<Path> = vehicle("path", QosClass::Map).retaining(VIEW_RETAINED);
 
 /// The same goal in WGS-84 (`/asv_0/goal/fix`), for autopilots that take latitude/longitude.
 pub const GOAL_FIX: Topic<NavSatFix> = vehicle("goal/fix", QosClass::Command);

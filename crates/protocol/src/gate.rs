@@ -28,7 +28,7 @@ pub fn check_ahead(stamp: Stamp, newest: Stamp, horizon_s: f64) -> Result<(), Re
 /// and the reports that wait for the first one.
 ///
 /// Every node that keeps state from stamped reports checks their stamps here: too far ahead
-/// is refused ([`check_ahead`]), and before any time is known a report is held (at most
+/// is refused (`check_ahead`), and before any time is known a report is held (at most
 /// [`MAX_EARLY`]) instead of being believed unchecked.
 #[derive(Clone, Debug)]
 pub struct TimeGate<T> {

@@ -18,6 +18,7 @@
 //! * [`Helm`] — a planner node's view of its own vehicle: when it is due, its claim and
 //!   heartbeat, a bridged autopilot's fixes.
 //! * [`Guidance`] — a guided planner's latest estimate and idleness map, by stamp.
+//! * [`AwakeClock`] — wall time less the node's own stalls, which peers' silence is judged by.
 //!
 //! ```
 //! use hetpatrol_protocol::{AgentId, Kinematics, Stamp};
@@ -32,6 +33,7 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod agent;
+mod awake;
 mod bridge;
 mod gate;
 mod guidance;
@@ -44,6 +46,7 @@ mod roster;
 mod stamp;
 
 pub use agent::{AgentId, AgentKind};
+pub use awake::{AwakeClock, MAX_STEP_S};
 pub use bridge::Bridge;
 pub use gate::{PoseGate, TimeGate};
 pub use guidance::{Guidance, GuideMap, RewardModel};

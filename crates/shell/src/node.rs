@@ -5,7 +5,7 @@ topics of `hetpatrol_msgs::topics`.
 use std::collections::BTreeSet;
 use std::time::{Duration, Instant};
 
-use hetpatrol_msgs::topics::{QosClass, Scope, Topic};
+use hetpatrol_msgs::topics::{Scope, Topic};
 use hetpatrol_msgs::RosType;
 use hetpatrol_params::ParamsFile;
 use ros2_client::{
@@ -268,17 +268,17 @@ impl RosNode {
     }
 
     /// The DDS topic `full` for this node, with a bound on what its writers retain where the
-    /// class has one ([`qos::retained`]); ros2-client's own `create_topic` would leave
-    /// RustDDS's 8,192-sample backstop.
+    /// topic or its class has one ([`qos::retained`]); ros2-client's own `create_topic` would
+    /// leave RustDDS's 8,192-sample backstop.
     fn topic<T: RosType>(
         &mut self,
         full: &str,
         qos: &QosProfile,
-        class: QosClass,
+        of: &Topic<T>,
     ) -> Result<rustdds::Topic, Error> {
         let dds_name = ros_name(full)?.to_dds_name("rt", &self.node_name, "");
         let mut policies = rustdds::QosPolicies::from(qos);
-        if let Some(limits) = qos::retained(class) {
+        if let Some(limits) = qos::retained(of.qos, of.retained) {
             policies = policies.modify_by(
                 &rustdds::QosPolicyBuilder::new()
                     .resource_limits(limits)
@@ -334,7 +334,7 @@ impl RosNode {
         }
         self.published.insert(full.clone());
         let qos = qos::for_class(topic.qos);
-        let t = self.topic::<T>(&full, &qos, topic.qos)?;
+        let t = self.topic(&full, &qos, topic)?;
         let publisher = self
             .node
             .create_publisher(&t, Some(qos))
@@ -389,7 +389,7 @@ impl RosNode {
         ) {
             self.read_reliably.insert(full.clone());
         }
-        let t = self.topic::<T>(&full, &qos, topic.qos)?;
+        let t = self.topic(&full, &qos, topic)?;
         let subscription = self
             .node
             .create_subscription(&t, Some(qos))

@@ -42,8 +42,9 @@ pub fn for_class(class: QosClass) -> QosProfile {
 /// Samples a writer of the map class retains at most, and may have unacknowledged.
 pub const MAP_RETAINED: usize = 256;
 
-/// The resource limits of a topic of `class`, where it has any: [`MAP_RETAINED`] samples for
-/// the map class, RustDDS's default (8,192) for the others.
+/// The resource limits of a topic of `class` whose own bound is `topic` (`Topic::retained`),
+/// where it has any: the topic's own, else [`MAP_RETAINED`] samples for the map class, else
+/// RustDDS's default (8,192).
 ///
 /// RustDDS 0.15.1 keeps every sample of a reliable, transient-local writer that no reader has
 /// acknowledged, up to its 8,192-sample backstop, and a writer without any reader counts as
@@ -53,9 +54,10 @@ pub const MAP_RETAINED: usize = 256;
 /// unacknowledged before a write waits (for [`SEND_WAIT`]), so only the map class, whose
 /// latched maps and grids are large and come at most once per state, gets one: `/tf`, the
 /// sensor data and the claims keep their deep window through a partition.
-pub fn retained(class: QosClass) -> Option<rustdds::policy::ResourceLimits> {
-    let n = i32::try_from(MAP_RETAINED).unwrap_or(i32::MAX);
-    (class == QosClass::Map).then_some(rustdds::policy::ResourceLimits {
+pub fn retained(class: QosClass, topic: Option<usize>) -> Option<rustdds::policy::ResourceLimits> {
+    let n = topic.or((class == QosClass::Map).then_some(MAP_RETAINED))?;
+    let n = i32::try_from(n).unwrap_or(i32::MAX);
+    Some(rustdds::policy::ResourceLimits {
         max_samples: n,
         max_instances: 1,
         max_samples_per_instance: n,
@@ -93,7 +95,7 @@ mod tests {
     #[test]
     fn only_the_map_class_bounds_what_its_writers_retain() {
         for class in QosClass::ALL {
-            let limits = retained(class);
+            let limits = retained(class, None);
             if class == QosClass::Map {
                 let l = limits.unwrap();
                 assert_eq!((l.max_samples, l.max_samples_per_instance), (256, 256));
@@ -101,6 +103,23 @@ mod tests {
                 assert!(limits.is_none(), "{class:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_topic_of_its_own_bound_keeps_that_many_whatever_its_class() {
+        use hetpatrol_msgs::topics;
+        for topic in [topics::PATH.spec(), topics::MARKERS.spec()] {
+            assert_eq!(topic.qos, QosClass::Map, "{}", topic.name);
+        }
+        let view = retained(topics::PATH.qos, topics::PATH.retained).unwrap();
+        assert_eq!((view.max_samples, view.max_samples_per_instance), (8, 8));
+        let event = retained(QosClass::Event, Some(3)).unwrap();
+        assert_eq!(event.max_samples, 3);
+        assert_eq!(
+            topics::MAP.retained,
+            None,
+            "the map's writers keep the class's bound"
+        );
     }
 
     #[test]

@@ -13,15 +13,15 @@
 //!   photographs; the maps and metrics go out every `publish_period_s`.
 //!
 //! A vehicle whose planner heartbeat (its claims) or, free running, whose pose has been
-//! silent for `timeout_s` wall seconds is dropped: its position no longer counts in
-//! redundancy, until it reports again.
+//! silent for `timeout_s` seconds of the coordinator's own running time ([`AwakeClock`]) is
+//! dropped: its position no longer counts in redundancy, until it reports again.
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
 use hetpatrol_grid::{score, Cell, GridMap, NoiseKind, VisitedMask};
 use hetpatrol_protocol::{
-    AgentId, AgentKind, Claim, Intake, Reject, RejectKind, Roster, SampleReport, SnapshotReport,
-    Stamp, TimeGate, VehiclePose, Watermarks,
+    AgentId, AgentKind, AwakeClock, Claim, Intake, Reject, RejectKind, Roster, SampleReport,
+    SnapshotReport, Stamp, TimeGate, VehiclePose, Watermarks,
 };
 
 use crate::{Acted, Idleness, IdlenessRates, Rewards};
@@ -170,7 +170,8 @@ pub struct CoordinatorNode {
     start: Option<Stamp>,
     last_time: Option<Stamp>,
     last_publish: Option<Stamp>,
-    wall: f64,
+    /// What silence is judged by: the wall less this node's own stalls.
+    awake: AwakeClock,
     totals: BTreeMap<AgentId, f64>,
 }
 
@@ -208,7 +209,7 @@ impl CoordinatorNode {
             start: None,
             last_time: None,
             last_publish: None,
-            wall: 0.0,
+            awake: AwakeClock::default(),
             totals: BTreeMap::new(),
         }
     }
@@ -329,7 +330,7 @@ impl CoordinatorNode {
             }
             CoordinatorInput::Claim(c) => {
                 if self.roster.contains(c.agent) {
-                    self.heard.insert(c.agent, self.wall);
+                    self.heard.insert(c.agent, self.awake.now());
                     self.rejoin(c.agent, out);
                     Ok(())
                 } else {
@@ -340,7 +341,7 @@ impl CoordinatorNode {
                 }
             }
             CoordinatorInput::Wall(t) => {
-                self.wall = self.wall.max(t);
+                self.awake.tick(t);
                 self.check_liveness(out);
                 Ok(())
             }
@@ -412,7 +413,7 @@ impl CoordinatorNode {
         {
             return Ok(()); // older than what we have
         }
-        self.seen.insert(p.agent, self.wall);
+        self.seen.insert(p.agent, self.awake.now());
         self.rejoin(p.agent, out);
         self.positions.insert(p.agent, (p.stamp, p.cell));
         if !self.cfg.lockstep && p.agent.is_asv() && self.last_reset.get(&p.agent) != Some(&p.cell)
@@ -679,7 +680,7 @@ impl CoordinatorNode {
     }
 
     fn check_liveness(&mut self, out: &mut Vec<CoordinatorOutput>) {
-        let now = self.wall;
+        let now = self.awake.now();
         let timeout = self.cfg.timeout_s;
         let mut gone: Vec<AgentId> = self
             .heard
@@ -961,10 +962,26 @@ mod tests {
         n.handle(CoordinatorInput::Time(Stamp::ZERO), &mut out);
         n.handle(CoordinatorInput::Wall(1.0), &mut out);
         n.handle(CoordinatorInput::Poses(&[pose(a1, 1.0, 3, 3)]), &mut out);
-        n.handle(CoordinatorInput::Wall(5.5), &mut out);
+        // The coordinator's own process frozen for 20 s is not 20 s of a vehicle's silence
+        // (one second of it counts).
+        n.handle(CoordinatorInput::Wall(21.0), &mut out);
         assert!(!out.contains(&CoordinatorOutput::Lost(a1)));
-        n.handle(CoordinatorInput::Wall(6.5), &mut out);
-        assert!(out.contains(&CoordinatorOutput::Lost(a1)), "5 s of silence");
+        // The wall as a running loop gives it, a tenth of a second at a time.
+        let walk = |n: &mut CoordinatorNode, from: f64, to: f64, out: &mut Vec<_>| {
+            for k in 1..=((to - from) * 10.0).round() as usize {
+                n.handle(CoordinatorInput::Wall(from + 0.1 * k as f64), out);
+            }
+        };
+        walk(&mut n, 21.0, 24.5, &mut out);
+        assert!(
+            !out.contains(&CoordinatorOutput::Lost(a1)),
+            "4.5 s of silence"
+        );
+        walk(&mut n, 24.5, 25.5, &mut out);
+        assert!(
+            out.contains(&CoordinatorOutput::Lost(a1)),
+            "5.5 s of silence"
+        );
         assert!(n.lost().contains(&a1));
         n.handle(CoordinatorInput::Poses(&[pose(a1, 7.0, 3, 4)]), &mut out);
         assert!(out.contains(&CoordinatorOutput::Rejoined(a1)));

@@ -44,7 +44,7 @@ use std::sync::Arc;
 
 use hetpatrol_coordinator::MetricsReport;
 use hetpatrol_grid::{Cell, Enu, GridMap};
-use hetpatrol_protocol::{AgentId, AgentKind, Reject, RejectKind, Roster, VehiclePose};
+use hetpatrol_protocol::{AgentId, AgentKind, AwakeClock, Reject, RejectKind, Roster, VehiclePose};
 
 /// Cells kept of each vehicle's trail: the newest, so that a mission of any length shows (and
 /// sends in its `nav_msgs/Path`) a bounded trail.
@@ -180,6 +180,8 @@ pub struct MonitorNode {
     /// Liveness changes not yet taken ([`MonitorNode::take_changes`]).
     changes: Vec<liveness::Change>,
     wall: f64,
+    /// What silence is judged by: the wall less this node's own stalls.
+    awake: AwakeClock,
     last_print: f64,
 }
 
@@ -254,9 +256,12 @@ impl MonitorNode {
             },
             MonitorInput::Wall(t) => {
                 self.wall = self.wall.max(t);
-                self.liveness.check(self.wall, &mut self.changes);
+                self.liveness.check(self.awake.tick(t), &mut self.changes);
             }
-            MonitorInput::Status(node) => self.liveness.heard(node, self.wall, &mut self.changes),
+            MonitorInput::Status(node) => {
+                self.liveness
+                    .heard(node, self.awake.now(), &mut self.changes)
+            }
         }
     }
 

@@ -184,8 +184,8 @@ pub fn markers(v: &View<'_>) -> MarkerArray {
 /// Cells of a trail that a marker or a path carries: the newest.
 ///
 /// Every message a writer sends stays in its history until its readers acknowledge it (up to
-/// `hetpatrol_shell::qos::MAP_RETAINED` of them without any reader), so a trail of
-/// thousands of cells, sent every second, would hold hundreds of MiB.
+/// `hetpatrol_msgs::topics::VIEW_RETAINED` of them without any reader), and a late joiner
+/// wants the newest stretch of track, not the whole patrol's, sent every second.
 pub const TRAIL_SENT: usize = 1_000;
 
 fn sent(trail: &[Cell]) -> &[Cell] {

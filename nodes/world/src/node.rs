@@ -14,7 +14,8 @@
 //! DDS latency, and the DDS fleet reproduces the headless one bit for bit. A vehicle whose
 //! planner stays silent for `vehicle_timeout_s` goes offline rather than stall the fleet; an
 //! estimator or coordinator that answered before and stops answering is waited for that long
-//! too, then skipped, with a notice.
+//! too, then skipped, with a notice. Silence is counted in time the world itself ran
+//! ([`AwakeClock`]), so a world that was frozen does not wake to drop the whole fleet.
 //!
 //! # Free running (sim time at a real-time factor, or wall time)
 //!
@@ -25,8 +26,8 @@ use std::collections::BTreeMap;
 
 use hetpatrol_grid::{Cell, Enu, Georeference, GridMap, LoadedMap, NoiseKind};
 use hetpatrol_protocol::{
-    AgentId, AgentKind, Claim, Goal, Kinematics, Reject, RejectKind, Roster, SampleReport,
-    SnapshotReport, Stamp, VehiclePose, Watermarks,
+    AgentId, AgentKind, AwakeClock, Claim, Goal, Kinematics, Reject, RejectKind, Roster,
+    SampleReport, SnapshotReport, Stamp, VehiclePose, Watermarks,
 };
 
 use crate::world::Schedule;
@@ -159,7 +160,8 @@ pub struct WorldNode {
     sequences: BTreeMap<AgentId, u32>,
     heard: BTreeMap<AgentId, f64>,
     scores: BTreeMap<AgentId, f64>,
-    last_goal: BTreeMap<AgentId, Stamp>,
+    /// Each vehicle's latest goal: the state it answered, and the cell.
+    last_goal: BTreeMap<AgentId, (Stamp, Cell)>,
     pending_flights: BTreeMap<usize, Cell>,
     yaw: BTreeMap<AgentId, f64>,
     external: BTreeMap<AgentId, Cell>,
@@ -168,6 +170,8 @@ pub struct WorldNode {
     coordinator_seen: bool,
     event: Event,
     wall: f64,
+    /// What silence is judged by: the wall less this node's own stalls.
+    awake: AwakeClock,
     last_pose_s: f64,
     stamp: Stamp,
     truth_changes: bool,
@@ -250,6 +254,7 @@ impl WorldNode {
             coordinator_seen: false,
             event: Event::default(),
             wall: 0.0,
+            awake: AwakeClock::default(),
             last_pose_s: 0.0,
             stamp: Stamp::ZERO,
             truth_changes,
@@ -276,6 +281,7 @@ impl WorldNode {
         self.barrier = None;
         self.event = Event::default();
         self.wall = 0.0;
+        self.awake = AwakeClock::default();
         self.last_pose_s = 0.0;
         self.stamp = Stamp::ZERO;
         self.done = false;
@@ -417,6 +423,7 @@ impl WorldNode {
         match input {
             WorldInput::Wall(t) => {
                 self.wall = self.wall.max(t);
+                self.awake.tick(t);
                 self.check_liveness(out);
                 if self.cfg.lockstep {
                     self.try_advance(out);
@@ -501,7 +508,11 @@ impl WorldNode {
             )));
             return;
         }
-        if self.last_goal.get(&g.agent).is_some_and(|&s| g.stamp < s) {
+        if self
+            .last_goal
+            .get(&g.agent)
+            .is_some_and(|&(s, _)| g.stamp < s)
+        {
             return; // superseded
         }
         if self.cfg.lockstep {
@@ -535,7 +546,7 @@ impl WorldNode {
             let score = self.scores.get(&g.agent).copied().unwrap_or(0.0);
             self.command(i, g.agent, g.cell, score, out);
         }
-        self.last_goal.insert(g.agent, g.stamp);
+        self.last_goal.insert(g.agent, (g.stamp, g.cell));
     }
 
     fn claim(&mut self, c: Claim, out: &mut Vec<WorldOutput>) {
@@ -543,7 +554,7 @@ impl WorldNode {
             out.push(WorldOutput::Rejected(r));
             return;
         }
-        self.heard.insert(c.agent, self.wall);
+        self.heard.insert(c.agent, self.awake.now());
         if self.sim_index(c.agent).is_some() && !self.online(c.agent) {
             self.bring_online(c.agent, out);
         }
@@ -608,7 +619,14 @@ impl WorldNode {
             poses: vec![pose],
         });
         if let Some(b) = self.barrier.as_mut().filter(|b| !b.committed) {
-            b.goals.insert(a, None);
+            // A planner answers each state once: a goal it gave for this state before it
+            // went offline still stands, or the state would wait for it for ever.
+            let given = self
+                .last_goal
+                .get(&a)
+                .filter(|(s, _)| *s == b.stamp)
+                .map(|&(_, c)| c);
+            b.goals.insert(a, given);
             b.scores.insert(a, None);
         }
     }
@@ -633,7 +651,7 @@ impl WorldNode {
     /// Vehicles whose planner went silent go offline; in lockstep, an estimator or
     /// coordinator that answered before and is now silent is skipped.
     fn check_liveness(&mut self, out: &mut Vec<WorldOutput>) {
-        let now = self.wall;
+        let now = self.awake.now();
         let lost: Vec<AgentId> = self
             .heard
             .iter()
@@ -694,7 +712,7 @@ impl WorldNode {
             estimate: !self.cfg.wait_for_estimate,
             idleness: !self.cfg.wait_for_idleness,
             committed: false,
-            since: self.wall,
+            since: self.awake.now(),
         });
     }
 
@@ -976,19 +994,38 @@ mod tests {
                 }),
                 out,
             );
-            n.handle(
-                WorldInput::Claim(Claim {
-                    agent: a,
-                    stamp,
-                    cell,
-                    score: 0.0,
-                }),
-                out,
-            );
+            heartbeat(n, a, stamp, cell, out);
         }
         n.handle(WorldInput::Estimate(stamp), out);
         n.handle(WorldInput::Idleness(stamp), out);
         n.handle(WorldInput::Advance, out);
+    }
+
+    /// The wall clock from `from` to `to` as a running node's loop gives it: in steps of a
+    /// tenth of a second.
+    fn walk(n: &mut WorldNode, from: f64, to: f64, out: &mut Vec<WorldOutput>) {
+        let steps = ((to - from) / 0.1).round() as usize;
+        for k in 1..=steps {
+            n.handle(WorldInput::Wall(from + 0.1 * k as f64), out);
+        }
+    }
+
+    fn heartbeat(
+        n: &mut WorldNode,
+        a: AgentId,
+        stamp: Stamp,
+        cell: Cell,
+        out: &mut Vec<WorldOutput>,
+    ) {
+        n.handle(
+            WorldInput::Claim(Claim {
+                agent: a,
+                stamp,
+                cell,
+                score: 0.0,
+            }),
+            out,
+        );
     }
 
     fn ticks(out: &[WorldOutput]) -> Vec<Watermarks> {
@@ -1105,23 +1142,15 @@ mod tests {
         assert!(matches!(&out[0], WorldOutput::Rejected(r) if r.kind == RejectKind::Future));
     }
 
-    #[test]
-    fn a_silent_planner_goes_offline_instead_of_stalling_the_fleet() {
+    /// A lockstep world at wall time 0.5 s whose state 0 every planner answered but asv_1's,
+    /// heard once before.
+    fn asv_1_owes_state_0() -> (WorldNode, Vec<WorldOutput>) {
         let mut n = node(WorldConfig::default());
         let mut out = Vec::new();
         n.start(&mut out);
         let (a0, a1, d0) = (AgentId::asv(0), AgentId::asv(1), AgentId::drone(0));
         n.handle(WorldInput::Wall(0.5), &mut out);
-        // asv_1's planner was heard once, then went quiet.
-        n.handle(
-            WorldInput::Claim(Claim {
-                agent: a1,
-                stamp: Stamp::from_nanos(-1),
-                cell: Cell::new(4, 1),
-                score: 0.0,
-            }),
-            &mut out,
-        );
+        heartbeat(&mut n, a1, Stamp::from_nanos(-1), Cell::new(4, 1), &mut out);
         answer(
             &mut n,
             Stamp::ZERO,
@@ -1129,39 +1158,107 @@ mod tests {
             &mut out,
         );
         out.clear();
-        n.handle(WorldInput::Wall(3.0), &mut out);
+        (n, out)
+    }
+
+    #[test]
+    fn a_silent_planner_goes_offline_instead_of_stalling_the_fleet() {
+        let (mut n, mut out) = asv_1_owes_state_0();
+        let (a0, a1, d0) = (AgentId::asv(0), AgentId::asv(1), AgentId::drone(0));
+        walk(&mut n, 0.5, 3.0, &mut out);
         assert!(ticks(&out).is_empty(), "within the timeout it still waits");
         // The others keep their heartbeat.
         for (a, c) in [(a0, Cell::new(1, 3)), (d0, Cell::new(3, 0))] {
-            n.handle(
-                WorldInput::Claim(Claim {
-                    agent: a,
-                    stamp: Stamp::ZERO,
-                    cell: c,
-                    score: 0.0,
-                }),
-                &mut out,
-            );
+            heartbeat(&mut n, a, Stamp::ZERO, c, &mut out);
         }
-        n.handle(WorldInput::Wall(6.0), &mut out);
+        walk(&mut n, 3.0, 6.0, &mut out);
         assert!(out.contains(&WorldOutput::Offline(a1)));
         assert_eq!(ticks(&out).len(), 1, "the fleet went on without asv_1");
         // It comes back when its planner does: its pose goes out at once.
         out.clear();
         let s = n.stamp();
-        n.handle(
-            WorldInput::Claim(Claim {
-                agent: a1,
-                stamp: s,
-                cell: Cell::new(4, 1),
-                score: 0.0,
-            }),
-            &mut out,
-        );
+        heartbeat(&mut n, a1, s, Cell::new(4, 1), &mut out);
         assert!(out.contains(&WorldOutput::Online(a1)));
         assert!(out
             .iter()
             .any(|o| matches!(o, WorldOutput::Poses { poses, .. } if poses[0].agent == a1)));
+    }
+
+    #[test]
+    fn a_freeze_of_the_world_itself_takes_no_planner_offline() {
+        let (mut n, mut out) = asv_1_owes_state_0();
+        let (a0, a1, d0) = (AgentId::asv(0), AgentId::asv(1), AgentId::drone(0));
+        // The process was frozen for 20 s: its queues hold the planners' heartbeats, unread.
+        n.handle(WorldInput::Wall(20.5), &mut out);
+        assert!(
+            !out.iter().any(|o| matches!(o, WorldOutput::Offline(_))),
+            "{out:?}"
+        );
+        // A planner that really stays silent is still found: 5 s of the world running.
+        walk(&mut n, 20.5, 23.0, &mut out);
+        assert!(
+            !out.contains(&WorldOutput::Offline(a1)),
+            "1 + 2.5 s of silence"
+        );
+        for (a, c) in [(a0, Cell::new(1, 3)), (d0, Cell::new(3, 0))] {
+            heartbeat(&mut n, a, Stamp::ZERO, c, &mut out);
+        }
+        walk(&mut n, 23.0, 25.0, &mut out);
+        assert!(
+            out.contains(&WorldOutput::Offline(a1)),
+            "1 + 4.5 s of silence"
+        );
+        assert!(!out.contains(&WorldOutput::Offline(a0)));
+    }
+
+    #[test]
+    fn a_planner_back_online_is_not_owed_the_goal_it_gave_before() {
+        let mut n = node(WorldConfig::default());
+        let mut out = Vec::new();
+        n.start(&mut out);
+        let (a0, a1, d0) = (AgentId::asv(0), AgentId::asv(1), AgentId::drone(0));
+        n.handle(WorldInput::Wall(0.5), &mut out);
+        // Both ASVs answer state 0; the drone does not yet.
+        let goals = [(a0, Cell::new(1, 3)), (a1, Cell::new(4, 3))];
+        for &(a, cell) in &goals {
+            n.handle(
+                WorldInput::Goal(Goal {
+                    agent: a,
+                    stamp: Stamp::ZERO,
+                    cell,
+                }),
+                &mut out,
+            );
+            heartbeat(&mut n, a, Stamp::ZERO, cell, &mut out);
+        }
+        n.handle(WorldInput::Estimate(Stamp::ZERO), &mut out);
+        n.handle(WorldInput::Idleness(Stamp::ZERO), &mut out);
+        heartbeat(&mut n, d0, Stamp::from_nanos(-1), Cell::new(3, 6), &mut out);
+        // asv_1's planner falls silent long enough to go offline, then comes back; a planner
+        // answers a state once, so its heartbeat is all it sends.
+        for k in 0..3 {
+            let t = 0.5 + 2.0 * f64::from(k);
+            walk(&mut n, t, t + 2.0, &mut out);
+            heartbeat(&mut n, a0, Stamp::ZERO, goals[0].1, &mut out);
+            heartbeat(&mut n, d0, Stamp::from_nanos(-1), Cell::new(3, 6), &mut out);
+        }
+        assert!(out.contains(&WorldOutput::Offline(a1)));
+        heartbeat(&mut n, a1, Stamp::ZERO, goals[1].1, &mut out);
+        assert!(out.contains(&WorldOutput::Online(a1)));
+        assert!(!n.waiting().contains("asv_1"), "{}", n.waiting());
+        out.clear();
+        // The drone's answer completes the state, with asv_1's goal of before.
+        n.handle(
+            WorldInput::Goal(Goal {
+                agent: d0,
+                stamp: Stamp::ZERO,
+                cell: Cell::new(3, 0),
+            }),
+            &mut out,
+        );
+        heartbeat(&mut n, d0, Stamp::ZERO, Cell::new(3, 0), &mut out);
+        n.handle(WorldInput::Advance, &mut out);
+        assert_eq!(ticks(&out).len(), 1, "{}", n.waiting());
     }
 
     #[test]

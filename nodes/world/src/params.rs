@@ -69,7 +69,7 @@ pub struct WorldParams {
     pub seed: u64,
     /// ASV start cells `[row, col]`; their number is the fleet's ASV count. In a params
     /// file a flat integer array `[row0, col0, row1, col1, …]`, since ROS 2 parameters hold
-    /// no arrays of arrays ([`cell_pairs`]).
+    /// no arrays of arrays (`cell_pairs`).
     #[serde(with = "cell_pairs")]
     pub asv_starts: Vec<[i32; 2]>,
     /// Drone start cells `[row, col]`, flat in a file like `asv_starts`; empty = an
