@@ -285,6 +285,14 @@ def fuzz(rows, runs: int, targets: list):
                          "recover": "-"})
 
 
+def kept_rows(store: Path, part: str, keep) -> list:
+    """The rows of `part` from the run before that `keep` accepts (none without one)."""
+    before = store / f"{part}.json"
+    if not before.exists():
+        return []
+    return [r for r in json.loads(before.read_text())["rows"] if keep(r)]
+
+
 def table(rows):
     out = ["| part | case | load held | faults / bad inputs | messages lost | time to recover / RSS |",
            "|---|---|---|---|---|---|"]
@@ -329,19 +337,13 @@ def main():
                 if a.vae_soak > 0:
                     soak(work, rows, a.vae_soak, "vae", f"{a.vae_soak / 60:.0f} min, shipped VAE-UNet")
                     ran.append("VAE")
-                before = store / "soak.json"
-                if before.exists():
-                    kept = [r for r in json.loads(before.read_text())["rows"]
-                            if not any(k in r["case"] for k in ran)]
-                    rows = kept + rows
+                rows = kept_rows(store, part, lambda r: not any(k in r["case"] for k in ran)) + rows
             elif part == "fuzz":
                 named = [t for t in a.fuzz_targets.split(",") if t]
                 fuzz(rows, a.fuzz_runs, named)
-                before = store / "fuzz.json"
-                if named and before.exists():
+                if named:
                     ran = {r["case"] for r in rows}
-                    rows = [r for r in json.loads(before.read_text())["rows"]
-                            if r["case"] not in ran] + rows
+                    rows = kept_rows(store, part, lambda r: r["case"] not in ran) + rows
             else:
                 sys.exit(f"unknown part {part!r} (link, crash, order, soak, fuzz)")
             (store / f"{part}.json").write_text(json.dumps(
