@@ -28,6 +28,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+
 use hetpatrol::launch::{run_in_process, LaunchPlan};
 use hetpatrol_fleet::HeadlessBus;
 use hetpatrol_grid::Cell;
@@ -36,6 +37,10 @@ use hetpatrol_msgs::hetpatrol_msgs::WaterSample;
 use hetpatrol_msgs::std_msgs::Header;
 use hetpatrol_msgs::topics;
 use hetpatrol_shell::{convert, Discovery, Incoming, Inputs, NodeSetup, Shutdown};
+
+/// The allocator of the `hetpatrol` command, so that the figures are the command's.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
@@ -76,7 +81,7 @@ fn watch_estimates(d: Discovery, shutdown: &Shutdown, seen: &Mutex<Vec<Instant>>
                 .push(Instant::now());
         }
         ControlFlow::Continue(Duration::from_millis(50))
-    });
+    })?;
     Ok(())
 }
 

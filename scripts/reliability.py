@@ -239,9 +239,6 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     series = ROOT / "target" / "reliability" / f"soak-{estimator}.csv"
     series.write_text("seconds,rss_kib\n" + "".join(f"{t:.1f},{kb}\n" for t, kb in samples))
     rejected = len(re.findall(r"rejected a message", err))
-    # After warm-up (the first fifth), RSS must stay within 5%.
-    warm = [kb for t, kb in samples if t >= wall / 5] or [kb for _, kb in samples]
-    growth = (max(warm) - warm[0]) / warm[0] if warm else float("nan")
     last = csv[-1]
     h = json.loads(subprocess.run(
         [str(EXE), "simulate", "--episodes", "1", "--steps", str(events), "--seed", "10000",
@@ -260,10 +257,35 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
         "inputs": f"{rejected} rejections logged",
         "lost": ("same final metrics as headless" if d < 1e-5
                  else f"final metrics differ from headless by {d:.2e}"),
-        "recover": (f"RSS {warm[0] / 1024:.0f} -> {max(warm) / 1024:.0f} MiB after warm-up "
-                    f"({100 * growth:+.1f}%)") if warm else "-",
+        "recover": rss_verdict(samples, wall),
     })
     print(rows[-1], flush=True)
+
+
+def rss_verdict(samples, wall: float) -> str:
+    """Whether RSS stayed flat after warm-up (the first fifth of the run), in words.
+
+    The allocator hands pages back as the fleet's queues drain, so RSS swings by a tenth
+    between samples a few seconds apart, and growth measured from one sample says more about
+    where that sample fell in a swing than about the trend. A leak raises the whole series:
+    so it compares the peaks of the first and the last quarter after warm-up, and states the
+    least-squares trend over the whole of it; flat when both are within 5%."""
+    warm = [(t, kb) for t, kb in samples if t >= wall / 5]
+    if len(warm) < 8:
+        return "-"
+    q = len(warm) // 4
+    first, last = max(kb for _, kb in warm[:q]), max(kb for _, kb in warm[-q:])
+    envelope = (last - first) / first
+    ts, kbs = [t for t, _ in warm], [kb for _, kb in warm]
+    mt, mk = sum(ts) / len(ts), sum(kbs) / len(kbs)
+    slope = (sum((t - mt) * (k - mk) for t, k in warm)
+             / max(sum((t - mt) ** 2 for t in ts), 1e-9))
+    trend = slope * (ts[-1] - ts[0]) / mk
+    flat = abs(envelope) <= 0.05 and trend <= 0.05
+    return (f"{'flat' if flat else 'grows'}: RSS {min(kbs) / 1024:.0f}-{max(kbs) / 1024:.0f} MiB "
+            f"after warm-up; peaks of its first and last quarter {first / 1024:.0f} -> "
+            f"{last / 1024:.0f} MiB ({100 * envelope:+.1f}%), trend {100 * trend:+.1f}% "
+            f"over {(ts[-1] - ts[0]) / 60:.0f} min")
 
 
 def fuzz(rows, runs: int, targets: list):

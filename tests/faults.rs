@@ -127,28 +127,32 @@ fn online_between(rows: &[crate::util::MetricsRow], a: f64, b: f64) -> Vec<(u32,
         .collect()
 }
 
-#[test]
-fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
-    // kill -9 the drone's node at 10 s and the world at 20 s of a 40 s wall-time mission,
-    // each restarted after 2 s: the drone is counted again, samples flow again from the
-    // restarted world, and the mission still ends on time.
+/// A supervised wall-time launch on the pond, one process per node, each node that dies
+/// started again after `respawn_delay` s (vehicles silent for 2 s are taken offline); returns
+/// it with the path of its metrics CSV.
+fn respawning_pond_fleet(
+    name: &str,
+    domain: u16,
+    duration_s: u32,
+    respawn_delay: &str,
+) -> (crate::util::Supervised, std::path::PathBuf) {
     let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
-    let dir = crate::util::tmp_dir("restart");
-    let csv = dir.join("restart.csv");
+    let dir = crate::util::tmp_dir(name);
+    let csv = dir.join("run.csv");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
-    cmd.args(["launch", "--processes", "--respawn", "--respawn-delay", "2"])
-        .args([
-            "--wall-time",
-            "--duration",
-            "40",
-            "--estimator",
-            "miopic",
-            "--quiet",
-        ])
-        .args(["--domain", "221", "--csv"])
-        .arg(&csv)
-        .arg("--png")
-        .arg(dir.join("restart.png"));
+    cmd.args([
+        "launch",
+        "--processes",
+        "--respawn",
+        "--respawn-delay",
+        respawn_delay,
+    ])
+    .args(["--wall-time", "--duration", &duration_s.to_string()])
+    .args(["--estimator", "miopic", "--quiet"])
+    .args(["--domain", &domain.to_string(), "--csv"])
+    .arg(&csv)
+    .arg("--png")
+    .arg(dir.join("run.png"));
     for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..])
         .into_iter()
         .chain(["vehicle_timeout_s:=2.0".to_owned()])
@@ -156,6 +160,15 @@ fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
         cmd.args(["-p", &o]);
     }
     let launch = crate::util::Supervised::spawn(cmd.env("HETPATROL_LOG", "warn"));
+    (launch, csv)
+}
+
+#[test]
+fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
+    // kill -9 the drone's node at 10 s and the world at 20 s of a 40 s wall-time mission,
+    // each restarted after 2 s: the drone is counted again, samples flow again from the
+    // restarted world, and the mission still ends on time.
+    let (launch, csv) = respawning_pond_fleet("restart", 221, 40, "2");
     let drone_killed = launch.kill_at("/drone_0 drone_camera", 10.0);
     let world_killed = launch.kill_at("/ world_sim", 20.0);
     let (status, lines, wall) = launch.finish();
@@ -186,4 +199,70 @@ fn a_killed_drone_and_world_are_restarted_and_the_fleet_goes_on() {
         idleness.windows(2).any(|w| w[1] < w[0]),
         "no sample after the world's restart: {idleness:?}"
     );
+}
+
+#[test]
+fn a_stopped_and_continued_node_is_restarted_and_rejoins() {
+    // SIGSTOP the drone's process at 8 s of a 30 s wall-time mission and SIGCONT it 3 s
+    // later, as a debugger or a laptop's suspend would. RustDDS ends its participant's
+    // threads on the interrupted poll; the node must notice, stop with "participant lost",
+    // and be started again by --respawn, rather than live on deaf and mute.
+    let (launch, csv) = respawning_pond_fleet("suspend", 222, 30, "1");
+    let continued = launch.stop_at("/drone_0 drone_camera", 8.0, 3.0);
+    let (status, lines, _) = launch.finish();
+    assert!(status.success(), "{lines:?}");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.contains("/drone_0 drone_camera") && l.contains("(restart 1)")),
+        "the drone was not restarted: {lines:?}"
+    );
+    // Noticed within a second or two, restarted after 1 s, found again within 5 s.
+    let rows = crate::util::metrics_rows(&std::fs::read_to_string(&csv).unwrap());
+    let online = online_between(&rows, continued + 9.0, continued + 17.0);
+    assert!(
+        !online.is_empty() && online.iter().all(|&(a, d)| (a, d) == (4, 1)),
+        "the drone is back: {online:?}"
+    );
+}
+
+#[test]
+fn a_fleet_in_one_process_that_was_stopped_and_continued_ends_with_a_clear_error() {
+    // Every node of an in-process launch loses its participant's threads together when the
+    // process is stopped and continued. Nothing can restart a thread, so the launch must end
+    // with an error that says what happened, not run on deaf until someone notices.
+    let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
+    let dir = crate::util::tmp_dir("suspend-one");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
+    cmd.args(["launch", "--wall-time", "--duration", "60", "--quiet"])
+        .args(["--estimator", "miopic", "--domain", "223", "--csv"])
+        .arg(dir.join("run.csv"))
+        .arg("--png")
+        .arg(dir.join("run.png"));
+    for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..]) {
+        cmd.args(["-p", &o]);
+    }
+    let child = cmd
+        .env("HETPATROL_LOG", "warn")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id().to_string();
+    std::thread::sleep(std::time::Duration::from_secs(5));
+    for sig in ["-STOP", "-CONT"] {
+        assert!(Command::new("kill")
+            .args([sig, &pid])
+            .status()
+            .unwrap()
+            .success());
+        std::thread::sleep(std::time::Duration::from_secs(2));
+    }
+    let continued = std::time::Instant::now();
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("participant lost"), "{stderr}");
+    // Long before the 60 s mission would have ended.
+    assert!(continued.elapsed().as_secs_f64() < 20.0, "{stderr}");
 }

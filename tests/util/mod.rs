@@ -221,15 +221,34 @@ impl Supervised {
     /// Waits until `at_s` seconds after the start, then kills the latest process of `node`
     /// with SIGKILL; returns the wall-clock Unix time of the kill.
     pub fn kill_at(&self, node: &str, at_s: f64) -> f64 {
+        self.wait_until(at_s);
+        self.signal(node, "KILL")
+    }
+
+    /// Waits until `at_s` seconds after the start, then stops the latest process of `node`
+    /// with SIGSTOP and continues it `for_s` seconds later, as a debugger or a suspend does;
+    /// returns the wall-clock Unix time of the SIGCONT.
+    pub fn stop_at(&self, node: &str, at_s: f64, for_s: f64) -> f64 {
+        self.wait_until(at_s);
+        self.signal(node, "STOP");
+        std::thread::sleep(std::time::Duration::from_secs_f64(for_s));
+        self.signal(node, "CONT")
+    }
+
+    fn wait_until(&self, at_s: f64) {
         while self.t0.elapsed().as_secs_f64() < at_s {
             std::thread::sleep(std::time::Duration::from_millis(50));
         }
+    }
+
+    /// Sends SIG`signal` to the latest process of `node`; returns the Unix time it was sent.
+    fn signal(&self, node: &str, signal: &str) -> f64 {
         let pid = self.pids.lock().unwrap_or_else(|p| p.into_inner())[node];
         let ok = Command::new("kill")
-            .args(["-9", &pid.to_string()])
+            .args([&format!("-{signal}"), &pid.to_string()])
             .status()
             .expect("run kill");
-        assert!(ok.success(), "kill -9 {pid} ({node})");
+        assert!(ok.success(), "kill -{signal} {pid} ({node})");
         hetpatrol_shell::wall_stamp().as_secs_f64()
     }
 

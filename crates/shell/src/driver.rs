@@ -14,7 +14,7 @@ use futures::stream::{select_all, LocalBoxStream, StreamExt};
 use hetpatrol_protocol::Stamp;
 use serde::de::DeserializeOwned;
 
-use crate::{In, Services, Shutdown};
+use crate::{Error, In, Services, Shutdown};
 
 /// One item of a node's input.
 #[derive(Debug)]
@@ -83,11 +83,15 @@ impl<'a, I: 'a> Inputs<'a, I> {
 
     /// Runs until `on` breaks or `shutdown` is requested: every input goes to `on`, which
     /// returns how long to sleep at most before the next [`Incoming::Tick`].
+    ///
+    /// # Errors
+    /// [`Error::ParticipantLost`] when the process's DDS threads have stopped
+    /// ([`crate::health`]): the loop would otherwise wait for ever on inputs that cannot come.
     pub fn run(
         self,
         shutdown: &Shutdown,
         mut on: impl FnMut(Incoming<I>) -> ControlFlow<(), Duration>,
-    ) {
+    ) -> Result<(), Error> {
         let mut services = self.services;
         let mut merged = select_all(self.streams);
         let mut applied = Vec::new();
@@ -95,8 +99,9 @@ impl<'a, I: 'a> Inputs<'a, I> {
         smol::block_on(async {
             loop {
                 if shutdown.requested() {
-                    return;
+                    return Ok(());
                 }
+                crate::health::check()?;
                 let tick = wait.min(Duration::from_millis(50));
                 let next = smol::future::or(async { merged.next().await }, async {
                     smol::Timer::after(tick).await;
@@ -108,16 +113,16 @@ impl<'a, I: 'a> Inputs<'a, I> {
                     s.serve(&mut applied);
                     for set in applied.drain(..) {
                         if let ControlFlow::Break(()) = on(Incoming::Msg(set)) {
-                            return;
+                            return Ok(());
                         }
                     }
                 }
                 match on(item) {
-                    ControlFlow::Break(()) => return,
+                    ControlFlow::Break(()) => return Ok(()),
                     ControlFlow::Continue(w) => wait = w,
                 }
             }
-        });
+        })
     }
 }
 

@@ -18,6 +18,9 @@
 //!   topic's name, type and QoS cannot disagree between nodes.
 //! * [`Shutdown`] — Ctrl-C (SIGINT/SIGTERM) or a caller's request ends every node loop, so
 //!   participants leave cleanly.
+//! * [`health`] — whether the process's DDS participants still run: RustDDS ends their
+//!   threads when the process is stopped and continued, and a node then stops with
+//!   [`Error::ParticipantLost`] for its supervisor to restart it, instead of running deaf.
 //! * [`Rejects`] — the per-topic counters of malformed messages a shell refused, each
 //!   logged once with its reason; [`Traffic`], the messages taken in and sent per topic.
 //! * [`services`] — every node's parameter services over its [`ParameterTable`]
@@ -37,6 +40,7 @@ mod context;
 pub mod convert;
 mod driver;
 pub mod edge;
+pub mod health;
 mod history;
 mod node;
 pub mod parameters;
@@ -84,6 +88,9 @@ pub enum Error {
     /// Something the node waited for never came.
     #[error("timed out: {0}")]
     Timeout(String),
+    /// The node's DDS participant stopped running ([`health`]).
+    #[error("participant lost: {0}")]
+    ParticipantLost(String),
 }
 
 impl Error {

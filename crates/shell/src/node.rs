@@ -172,6 +172,7 @@ impl NodeSetup {
             crate::rosout::logger_name(&self.namespace, &self.name),
         );
         Ok(RosNode {
+            _held: crate::health::Held::new(),
             _rosout: rosout,
             node,
             context,
@@ -202,9 +203,10 @@ pub fn ros_name(full: &str) -> Result<Name, Error> {
     Name::new(ns, base).map_err(|e| Error::Args(format!("topic name {full:?}: {e:?}")))
 }
 
-/// A live node. Fields drop in order: the `/rosout` registration, then the node before its
-/// context (participant).
+/// A live node. Fields drop in order: its count in [`crate::health`], the `/rosout`
+/// registration, then the node before its context (participant).
 pub struct RosNode {
+    _held: crate::health::Held,
     _rosout: crate::rosout::Registration,
     node: Node,
     #[allow(dead_code)]

@@ -200,6 +200,6 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             }
         }
         ControlFlow::Continue(Duration::from_millis(100))
-    });
+    })?;
     Ok(())
 }

@@ -340,6 +340,6 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             }
         }
         ControlFlow::Continue(Duration::from_millis(50))
-    });
+    })?;
     Ok(core)
 }

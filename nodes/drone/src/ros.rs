@@ -207,6 +207,6 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             }
         }
         ControlFlow::Continue(Duration::from_millis(100))
-    });
+    })?;
     Ok(())
 }

@@ -257,7 +257,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             Duration::from_secs_f64(period_s.clamp(0.001, 0.05))
         };
         ControlFlow::Continue(wait)
-    });
+    })?;
     if core.errors() > 0 {
         tracing::warn!(node = %name, errors = core.errors(), "estimates that failed (the last good one was kept)");
     }

@@ -219,7 +219,7 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
             draw(&core, wall_time(&clock));
         }
         ControlFlow::Continue(Duration::from_millis(100))
-    });
+    })?;
     let mut core = match seen.lock() {
         Ok(c) => c,
         Err(p) => p.into_inner(),

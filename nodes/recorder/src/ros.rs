@@ -169,6 +169,12 @@ pub fn run(setup: &NodeSetup, path: &Path, duration: Option<Duration>) -> Result
         if stop.is_some_and(|s| s.elapsed() >= DRAIN) {
             break;
         }
+        if let Err(lost) = hetpatrol_shell::health::check() {
+            // What was recorded stays readable: the file is closed before the node stops.
+            let counts = rec.finish().map_err(fail)?;
+            tracing::error!(file = %path.display(), messages = counts.values().sum::<u64>(), "recording closed: {lost}");
+            return Err(lost);
+        }
         if got == 0 {
             std::thread::sleep(Duration::from_millis(5));
         }

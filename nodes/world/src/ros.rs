@@ -305,7 +305,7 @@ pub fn run(setup: &NodeSetup) -> Result<WorldNode, Error> {
             Duration::from_secs_f64((t - clock.secs()).clamp(0.0, 0.05))
         });
         ControlFlow::Continue(wait)
-    });
+    })?;
     if finished {
         // The participant outlives the run by a moment: a reliable reader that lost a datagram
         // of the last states (a busy subscriber's full socket) can still have it repaired.
