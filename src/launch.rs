@@ -391,6 +391,20 @@ pub fn run_in_process(
     shutdown: &Shutdown,
     quiet: bool,
 ) -> Result<LiveRun> {
+    match run_until_end_or_stop(plan, discovery, shutdown, quiet)? {
+        (live, true) => Ok(live),
+        (_, false) => bail!("the fleet stopped before its end (shutdown requested)"),
+    }
+}
+
+/// [`run_in_process`], but a fleet stopped by `shutdown` before its end still returns what
+/// it did, with `false`: an interrupted launch writes its products all the same.
+fn run_until_end_or_stop(
+    plan: &LaunchPlan,
+    discovery: Discovery,
+    shutdown: &Shutdown,
+    quiet: bool,
+) -> Result<(LiveRun, bool)> {
     let rejects = Rejects::default();
     let start = Instant::now();
     let (seen, monitor) = spawn_monitor(plan, discovery, shutdown, quiet)?;
@@ -468,16 +482,17 @@ pub fn run_in_process(
     let seconds = start.elapsed().as_secs_f64();
     let monitor = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
     match (world, estimator, coordinator) {
-        (Some(world), Some(estimator), Some(coordinator)) if world.done() => Ok(LiveRun {
-            world: *world,
-            estimator: *estimator,
-            coordinator: *coordinator,
-            monitor,
-            rejects,
-            seconds,
-        }),
-        (Some(_), Some(_), Some(_)) => {
-            bail!("the fleet stopped before its end (shutdown requested)")
+        (Some(world), Some(estimator), Some(coordinator)) => {
+            let complete = world.done();
+            let live = LiveRun {
+                world: *world,
+                estimator: *estimator,
+                coordinator: *coordinator,
+                monitor,
+                rejects,
+                seconds,
+            };
+            Ok((live, complete))
         }
         _ => bail!("a hub (world, estimator or coordinator) stopped before the end"),
     }
@@ -575,17 +590,18 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
         .transpose()?;
     let t0 = Instant::now();
     let fleet = if a.processes {
-        run_processes(&a, &plan, disco, &shutdown, lake.as_ref()).map(|seen| (None, seen))
+        run_processes(&a, &plan, disco, &shutdown, lake.as_ref())
+            .map(|(seen, complete)| (None, seen, complete))
     } else {
-        run_in_process(&plan, disco, &shutdown, a.quiet)
-            .map(|live| (Some((live.world, live.estimator)), live.monitor))
+        run_until_end_or_stop(&plan, disco, &shutdown, a.quiet)
+            .map(|(live, complete)| (Some((live.world, live.estimator)), live.monitor, complete))
     };
     let wall = t0.elapsed().as_secs_f64();
     // The recording is written whatever became of the fleet: it is what shows why.
     if let Some(r) = recorder {
         r.finish()?;
     }
-    let (exact, seen): (Option<(WorldNode, EstimatorNode)>, MonitorNode) = fleet?;
+    let (exact, seen, complete): (Option<(WorldNode, EstimatorNode)>, MonitorNode, bool) = fleet?;
     if let Some(l) = lake {
         l.finish(&a, &plan, &seen)?;
     }
@@ -601,6 +617,10 @@ pub fn run(a: LaunchArgs) -> Result<ExitCode> {
         &seen,
         wall,
     )?;
+    if !complete {
+        // What the fleet did is written; the run itself did not reach its end.
+        bail!("interrupted before the end: the CSV and the PNG hold what the fleet did until then");
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -663,14 +683,15 @@ fn start_child(
 
 /// Runs one child process per node (the monitor in this process) until the world's child
 /// ends; supervises the others: a node that dies is reported and, with `--respawn`, started
-/// again after `--respawn-delay`. Returns what the monitor saw.
+/// again after `--respawn-delay`. Returns what the monitor saw, and whether the world ran to
+/// its end (`false`: interrupted).
 fn run_processes(
     a: &LaunchArgs,
     plan: &LaunchPlan,
     disco: Discovery,
     shutdown: &Shutdown,
     lake: Option<&LakeHost>,
-) -> Result<MonitorNode> {
+) -> Result<(MonitorNode, bool)> {
     let exe = std::env::current_exe().context("finding the hetpatrol executable")?;
     let (seen, monitor) = spawn_monitor(plan, disco, shutdown, a.quiet)?;
     let _view = plan
@@ -699,8 +720,10 @@ fn run_processes(
     let world_restarts = a.respawn && a.wall_time;
     let started = Instant::now();
     let mut world_ok = None;
+    let mut interrupted = false;
     while world_ok.is_none() {
         if shutdown.requested() {
+            interrupted = true;
             world_ok = Some(Err(anyhow!("interrupted")));
             break;
         }
@@ -785,8 +808,10 @@ fn run_processes(
     shutdown.request();
     let _ = monitor.join();
     let seen = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
-    world_ok.unwrap_or(Ok(()))?;
-    Ok(seen)
+    match world_ok {
+        Some(Err(_)) if interrupted => Ok((seen, false)),
+        other => other.unwrap_or(Ok(())).map(|()| (seen, true)),
+    }
 }
 
 /// Writes the end-of-run PNG and the metrics CSV of a live run (or a replay), titled by the

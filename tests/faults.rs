@@ -226,19 +226,27 @@ fn a_stopped_and_continued_node_is_restarted_and_rejoins() {
     );
 }
 
-#[test]
-fn a_fleet_in_one_process_that_was_stopped_and_continued_ends_with_a_clear_error() {
-    // Every node of an in-process launch loses its participant's threads together when the
-    // process is stopped and continued. Nothing can restart a thread, so the launch must end
-    // with an error that says what happened, not run on deaf until someone notices.
+/// A 60 s wall-time fleet on the pond, every node in one process, its stderr piped; returns
+/// the child with the paths of its CSV and PNG.
+fn one_process_pond_fleet(
+    name: &str,
+    domain: u16,
+) -> (std::process::Child, std::path::PathBuf, std::path::PathBuf) {
     let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
-    let dir = crate::util::tmp_dir("suspend-one");
+    let dir = crate::util::tmp_dir(name);
+    let (csv, png) = (dir.join("run.csv"), dir.join("run.png"));
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
     cmd.args(["launch", "--wall-time", "--duration", "60", "--quiet"])
-        .args(["--estimator", "miopic", "--domain", "223", "--csv"])
-        .arg(dir.join("run.csv"))
+        .args([
+            "--estimator",
+            "miopic",
+            "--domain",
+            &domain.to_string(),
+            "--csv",
+        ])
+        .arg(&csv)
         .arg("--png")
-        .arg(dir.join("run.png"));
+        .arg(&png);
     for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..]) {
         cmd.args(["-p", &o]);
     }
@@ -248,6 +256,15 @@ fn a_fleet_in_one_process_that_was_stopped_and_continued_ends_with_a_clear_error
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
+    (child, csv, png)
+}
+
+#[test]
+fn a_fleet_in_one_process_that_was_stopped_and_continued_ends_with_a_clear_error() {
+    // Every node of an in-process launch loses its participant's threads together when the
+    // process is stopped and continued. Nothing can restart a thread, so the launch must end
+    // with an error that says what happened, not run on deaf until someone notices.
+    let (child, _, _) = one_process_pond_fleet("suspend-one", 223);
     let pid = child.id().to_string();
     std::thread::sleep(std::time::Duration::from_secs(5));
     for sig in ["-STOP", "-CONT"] {
@@ -265,4 +282,26 @@ fn a_fleet_in_one_process_that_was_stopped_and_continued_ends_with_a_clear_error
     assert!(stderr.contains("participant lost"), "{stderr}");
     // Long before the 60 s mission would have ended.
     assert!(continued.elapsed().as_secs_f64() < 20.0, "{stderr}");
+}
+
+#[test]
+fn an_interrupted_launch_still_writes_what_the_fleet_did() {
+    // Ctrl-C (SIGINT) 8 s into a 60 s wall-time mission: the launch says it was interrupted
+    // (exit code 2), and its CSV and PNG hold the metrics up to then rather than nothing.
+    let (child, csv, png) = one_process_pond_fleet("interrupted", 224);
+    std::thread::sleep(std::time::Duration::from_secs(8));
+    let pid = child.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("interrupted before the end"), "{stderr}");
+    let rows = crate::util::metrics_rows(&std::fs::read_to_string(&csv).unwrap());
+    // About 8 s of the mission ran: its states' metrics are there.
+    assert!(rows.len() >= 3, "{} rows", rows.len());
+    assert!(std::fs::metadata(&png).unwrap().len() > 0);
 }
