@@ -719,12 +719,11 @@ fn run_processes(
     // and a clock that starts over would take every node's time back.
     let world_restarts = a.respawn && a.wall_time;
     let started = Instant::now();
+    // How the world's child ended: Ok(true) at its end, Ok(false) interrupted here.
     let mut world_ok = None;
-    let mut interrupted = false;
     while world_ok.is_none() {
         if shutdown.requested() {
-            interrupted = true;
-            world_ok = Some(Err(anyhow!("interrupted")));
+            world_ok = Some(Ok(false));
             break;
         }
         for c in &mut children {
@@ -734,7 +733,7 @@ fn run_processes(
                         c.child = None;
                         if c.name == "world_sim" && (status.success() || !world_restarts) {
                             world_ok = Some(if status.success() {
-                                Ok(())
+                                Ok(true)
                             } else {
                                 Err(anyhow!("world_sim exited with {status}"))
                             });
@@ -778,7 +777,7 @@ fn run_processes(
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    if let Some(Ok(())) = &world_ok {
+    if let Some(Ok(true)) = &world_ok {
         // The world's last stamp is the monitor's last metrics' (allow it to arrive).
         let last = seen
             .lock()
@@ -808,10 +807,9 @@ fn run_processes(
     shutdown.request();
     let _ = monitor.join();
     let seen = std::mem::take(&mut *seen.lock().unwrap_or_else(|p| p.into_inner()));
-    match world_ok {
-        Some(Err(_)) if interrupted => Ok((seen, false)),
-        other => other.unwrap_or(Ok(())).map(|()| (seen, true)),
-    }
+    world_ok
+        .unwrap_or(Ok(true))
+        .map(|complete| (seen, complete))
 }
 
 /// Writes the end-of-run PNG and the metrics CSV of a live run (or a replay), titled by the

@@ -96,12 +96,13 @@ impl<'a, I: 'a> Inputs<'a, I> {
         let mut merged = select_all(self.streams);
         let mut applied = Vec::new();
         let mut wait = Duration::from_millis(10);
+        let mut health = crate::health::Watch::new();
         smol::block_on(async {
             loop {
                 if shutdown.requested() {
                     return Ok(());
                 }
-                crate::health::check()?;
+                health.check()?;
                 let tick = wait.min(Duration::from_millis(50));
                 let next = smol::future::or(async { merged.next().await }, async {
                     smol::Timer::after(tick).await;

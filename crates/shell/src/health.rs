@@ -169,6 +169,41 @@ pub fn check() -> Result<(), Error> {
     verdict.map_err(|lost| Error::ParticipantLost(lost.to_string()))
 }
 
+/// One loop's view of [`check`]: asks the process at most once a [`CHECK_EVERY`], so a loop
+/// that runs on every message takes no lock on the way.
+#[derive(Debug)]
+pub struct Watch {
+    next: Instant,
+}
+
+impl Default for Watch {
+    fn default() -> Self {
+        Watch::new()
+    }
+}
+
+impl Watch {
+    /// A watch whose first check is due at once.
+    pub fn new() -> Watch {
+        Watch {
+            next: Instant::now(),
+        }
+    }
+
+    /// [`check`], when one is due.
+    ///
+    /// # Errors
+    /// [`Error::ParticipantLost`], as [`check`].
+    pub fn check(&mut self) -> Result<(), Error> {
+        let now = Instant::now();
+        if now < self.next {
+            return Ok(());
+        }
+        self.next = now + CHECK_EVERY;
+        check()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

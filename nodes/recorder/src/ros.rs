@@ -157,6 +157,7 @@ pub fn run(setup: &NodeSetup, path: &Path, duration: Option<Duration>) -> Result
     tracing::info!(file = %path.display(), subscriptions = taps.len(), "recording");
     let t0 = Instant::now();
     let mut stop: Option<Instant> = None;
+    let mut health = hetpatrol_shell::health::Watch::new();
     loop {
         let mut got = 0;
         for t in &taps {
@@ -169,7 +170,7 @@ pub fn run(setup: &NodeSetup, path: &Path, duration: Option<Duration>) -> Result
         if stop.is_some_and(|s| s.elapsed() >= DRAIN) {
             break;
         }
-        if let Err(lost) = hetpatrol_shell::health::check() {
+        if let Err(lost) = health.check() {
             // What was recorded stays readable: the file is closed before the node stops.
             let counts = rec.finish().map_err(fail)?;
             tracing::error!(file = %path.display(), messages = counts.values().sum::<u64>(), "recording closed: {lost}");
