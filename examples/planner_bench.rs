@@ -1,4 +1,5 @@
-//! Decision time of the guided planners (greedy, mcts, the drone's idleness seeker) (figures, not tests), one thread.
+//! Decision time of the guided planners (greedy, mcts, ddqn, the drone's idleness seeker)
+//! (figures, not tests), one thread.
 //!
 //! ```text
 //! cargo run --release --example planner_bench [-- DECISIONS]
@@ -6,7 +7,9 @@
 //!
 //! The maps are those of a real episode: the default fleet on the embedded lake runs 150
 //! events with the miopic estimate, then every planner decides from each ASV's and the
-//! drone's cell of every later event. Prints p50 / p99 / max per planner call.
+//! drone's cell of every later event. Prints p50 / p99 / max per planner call. The ddqn rows
+//! (feature `vae`) ask the shipped network (`models/ddqn.safetensors`), libtorch on one thread;
+//! a node's cache of network outputs is emptied before every timed call.
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -50,6 +53,18 @@ fn main() -> Result<()> {
     let (mut one, mut consensus, mut deep, mut seeker) = (vec![], vec![], vec![], vec![]);
     let (mut uct, mut uct_consensus) = (vec![], vec![]);
     let mcts = Mcts::new(params.asv.mcts_depth, params.asv.mcts_rollouts);
+    #[cfg(feature = "vae")]
+    let ddqn = {
+        hetpatrol_estimator::vae::tch::set_num_threads(1);
+        let values = std::sync::Arc::new(hetpatrol_asv::ddqn::network::NetworkValues::load(
+            std::path::Path::new(hetpatrol_asv::DEFAULT_DDQN_WEIGHTS),
+        )?);
+        (
+            std::sync::Arc::clone(&values),
+            hetpatrol_asv::Ddqn::new(values),
+        )
+    };
+    let (mut learned, mut learned_consensus) = (vec![], vec![]);
     for _ in 0..decisions {
         fleet.step()?;
         let importance = fleet.estimate().mean.clone();
@@ -63,6 +78,7 @@ fn main() -> Result<()> {
             tau: rewards.forgetting_factor as f32,
             lambda: rewards.min_information_importance,
             movement_length: kin.movement_length,
+            tracks: None,
         };
         let asvs = fleet.world().asvs().to_vec();
         let nobody = Claimed::new(idleness.len());
@@ -82,6 +98,13 @@ fn main() -> Result<()> {
             let t = Instant::now();
             std::hint::black_box(mcts.plan(&scene, c, &nobody, &others));
             uct.push(t.elapsed().as_secs_f64() * 1e6);
+            #[cfg(feature = "vae")]
+            {
+                ddqn.0.with_net(|_| ());
+                let t = Instant::now();
+                std::hint::black_box(ddqn.1.plan_path(&scene, c, &nobody, &others));
+                learned.push(t.elapsed().as_secs_f64() * 1e6);
+            }
         }
         let fleet_cells: BTreeMap<AgentId, _> = asvs
             .iter()
@@ -95,12 +118,20 @@ fn main() -> Result<()> {
         let t = Instant::now();
         std::hint::black_box(mcts.consensus(&scene, &fleet_cells, &due, &[]));
         uct_consensus.push(t.elapsed().as_secs_f64() * 1e6);
+        #[cfg(feature = "vae")]
+        {
+            ddqn.0.with_net(|_| ());
+            let t = Instant::now();
+            std::hint::black_box(ddqn.1.consensus(&scene, &fleet_cells, &due, &[]));
+            learned_consensus.push(t.elapsed().as_secs_f64() * 1e6);
+        }
         let sky = Sky {
             map: &map,
             idleness: &total,
             importance: &importance,
             lambda: rewards.min_information_importance,
             side: params.world.influence_side,
+            tau: rewards.forgetting_factor,
         };
         for &d in fleet.world().drones() {
             let t = Instant::now();
@@ -126,6 +157,13 @@ fn main() -> Result<()> {
         "mcts consensus of 4 ASVs (what each ASV node runs)",
         uct_consensus,
     );
+    if !learned.is_empty() {
+        row("ddqn, one ASV (one network call)", learned);
+        row(
+            "ddqn consensus of 4 ASVs (what each ASV node runs)",
+            learned_consensus,
+        );
+    }
     row("drone idleness seeker", seeker);
     Ok(())
 }

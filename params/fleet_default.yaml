@@ -57,11 +57,15 @@ asv:
     # random: the thesis's non-redundant mover | lawnmower: a back-and-forth sweep, lanes
     # `lane` cells apart | greedy: reward-greedy on the importance estimate (eq. 4), looking
     # `horizon` moves ahead | mcts: UCT on the same reward, `mcts_depth` moves deep with
-    # `mcts_rollouts` iterations. The guided ones (greedy, mcts) plan in consensus.
+    # `mcts_rollouts` iterations | ddqn: the learned dueling double DQN, weights from
+    # `ddqn_weights` (`hetpatrol train-planner`). The guided ones (greedy, mcts, ddqn) plan in
+    # consensus.
     planner: random
     horizon: 2
     mcts_depth: 10
     mcts_rollouts: 100
+    # The ddqn planner's weights (safetensors), relative to the current directory.
+    ddqn_weights: models/ddqn.safetensors
     lane: 4
     # Cells checked ahead along the heading (twice the move, as the thesis datasets).
     lookahead: 4
@@ -81,6 +85,9 @@ drone_camera:
     # random: a random water cell | idleness: the square with the most estimate-weighted
     # total idleness per second of flight.
     planner: random
+    # idleness: take off a photo's worth what its own event ages the lake (τ everywhere;
+    # false where the coordinator has update_only_with_asv, which does not age it).
+    event_cost: true
     bridge: sim
     heartbeat_s: 1.0
     goal_timeout_factor: 3.0

@@ -57,6 +57,10 @@ pub enum Command {
     /// Evaluate estimators with the thesis's tests (feature `vae`).
     #[cfg(feature = "vae")]
     Evaluate(hetpatrol_learn::evaluate::EvaluateArgs),
+    /// Train the learned ASV planner (`asv:planner: ddqn`) on the headless fleet (feature
+    /// `vae`).
+    #[cfg(feature = "vae")]
+    TrainPlanner(hetpatrol_learn::planner::TrainPlannerArgs),
 }
 
 /// `hetpatrol simulate`.
@@ -169,6 +173,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Train(a) => hetpatrol_learn::train::run(a).map(|()| ExitCode::SUCCESS),
         #[cfg(feature = "vae")]
         Command::Evaluate(a) => hetpatrol_learn::evaluate::run(a),
+        #[cfg(feature = "vae")]
+        Command::TrainPlanner(a) => hetpatrol_learn::planner::run(a).map(|_| ExitCode::SUCCESS),
     }
 }
 

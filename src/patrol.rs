@@ -45,7 +45,8 @@ pub enum TruthTest {
 pub struct PatrolArgs {
     #[command(flatten)]
     fleet: ScenarioArgs,
-    /// ASV planners to compare (comma-separated): random, lawnmower, greedy, mcts.
+    /// ASV planners to compare (comma-separated): random, lawnmower, greedy, mcts, ddqn (the
+    /// learned one, weights from `asv:ddqn_weights`).
     #[arg(long, value_delimiter = ',', default_value = "random,greedy")]
     asv_planners: Vec<String>,
     /// Drone planners to compare (comma-separated): random, idleness.
@@ -186,6 +187,8 @@ pub struct Protocol {
     pub mcts_depth: u32,
     /// MCTS iterations per decision.
     pub mcts_rollouts: u32,
+    /// The learned planner's weights and their SHA-256, when `ddqn` is among the planners.
+    pub ddqn_weights: Option<String>,
     /// The ground truth.
     pub test: TruthTest,
     /// Episodes per pair.
@@ -365,6 +368,16 @@ fn mean_time(eps: &[Episode], f: usize) -> f64 {
     mean_sd(eps.iter().map(|e| e.frame(f).time_s)).mean
 }
 
+/// `path (sha256 …)`, or the path alone where it cannot be read (the run itself then fails
+/// with the reason).
+fn weights_with_hash(path: &str) -> String {
+    #[cfg(feature = "vae")]
+    if let Ok(h) = hetpatrol_learn::evaluate::sha256_hex(std::path::Path::new(path)) {
+        return format!("{path} (sha256 {h})");
+    }
+    path.to_owned()
+}
+
 /// Runs `hetpatrol patrol`.
 ///
 /// # Errors
@@ -496,6 +509,9 @@ pub fn run(a: PatrolArgs) -> Result<()> {
             horizon: base.asv.horizon,
             mcts_depth: base.asv.mcts_depth,
             mcts_rollouts: base.asv.mcts_rollouts,
+            ddqn_weights: asv
+                .contains(&AsvPlanner::Ddqn)
+                .then(|| weights_with_hash(&base.asv.ddqn_weights)),
             test: a.test,
             episodes: a.episodes,
             seed: a.seed,
@@ -541,6 +557,9 @@ fn print_tables(r: &Report) {
         p.seed,
         p.frames
     );
+    if let Some(w) = &p.ddqn_weights {
+        println!("ddqn weights {w}");
+    }
     let last = p.points.last().map(|f| f.to_string()).unwrap_or_default();
     println!();
     println!(

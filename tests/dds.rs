@@ -24,10 +24,10 @@ use hetpatrol_msgs::topics;
 use hetpatrol_protocol::Stamp;
 use hetpatrol_shell::{convert, Discovery, In, NodeSetup, RosNode, Shutdown};
 
-/// Domain ids for this binary's DDS tests: 120, 121, … (one per test; all below 140, where
-/// the interop tests start).
+/// Domain ids for this binary's DDS tests: 100, 101, … (one per fleet run; all below 140,
+/// where the interop tests start).
 fn domain() -> Discovery {
-    static NEXT: AtomicU16 = AtomicU16::new(120);
+    static NEXT: AtomicU16 = AtomicU16::new(100);
     Discovery::localhost(NEXT.fetch_add(1, Ordering::SeqCst))
 }
 
@@ -251,6 +251,24 @@ fn dds_fleet_reproduces_a_larger_fleet() {
             "world_sim:drone_starts:=[[50,20],[70,25]]",
         ],
         10_004,
+        40,
+    );
+}
+
+#[cfg(feature = "vae")]
+#[test]
+fn dds_fleet_reproduces_the_learned_fleet() {
+    // Every ASV node asks its own copy of the shipped network; the consensus is computed by
+    // all of them from the same state and must agree with the headless one.
+    let weights = std::path::Path::new(hetpatrol_asv::DEFAULT_DDQN_WEIGHTS);
+    assert!(
+        weights.exists(),
+        "the shipped planner {} is missing",
+        weights.display()
+    );
+    check_identical(
+        &["asv:planner:=ddqn", "drone_camera:planner:=idleness"],
+        10_008,
         40,
     );
 }

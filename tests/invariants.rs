@@ -152,11 +152,23 @@ proptest! {
     #[test]
     fn planners_never_command_land_or_a_taken_cell(seed in 10_000u64..11_000) {
         use hetpatrol_asv::AsvPlanner;
-        for planner in [AsvPlanner::Lawnmower, AsvPlanner::Greedy, AsvPlanner::Mcts] {
+        for planner in [AsvPlanner::Lawnmower, AsvPlanner::Greedy, AsvPlanner::Mcts, AsvPlanner::Ddqn] {
             let mut p = params(NoiseKind::NoNoise, false, false);
             p.asv.planner = planner;
             p.drone.planner = hetpatrol_drone::DronePlanner::Idleness;
-            let mut fleet = HeadlessBus::new(lake(), &p, seed).expect("fleet").0;
+            let mut fleet = if planner == AsvPlanner::Ddqn {
+                // An untrained network: whatever its values, the masks must keep the fleet
+                // safe.
+                use hetpatrol_asv::ddqn::network::{NetworkValues, QNet};
+                hetpatrol_estimator::vae::tch::manual_seed(seed as i64);
+                let values = std::sync::Arc::new(NetworkValues::new(QNet::new(
+                    hetpatrol_estimator::vae::tch::Device::Cpu,
+                )));
+                let (estimator, _) = hetpatrol_estimator::select::build(&p.estimator, p.drones()).expect("estimator");
+                HeadlessBus::with_values(lake(), &p, seed, estimator, Some(values)).expect("fleet").0
+            } else {
+                HeadlessBus::new(lake(), &p, seed).expect("fleet").0
+            };
             let map = fleet.map().clone();
             for _ in 0..80 {
                 fleet.step().expect("step");
@@ -178,4 +190,19 @@ proptest! {
             }
         }
     }
+}
+
+#[test]
+fn a_learned_fleet_without_its_weights_is_a_clear_error() {
+    let mut p = params(NoiseKind::NoNoise, false, false);
+    p.asv.planner = hetpatrol_asv::AsvPlanner::Ddqn;
+    p.asv.ddqn_weights = "/nonexistent/planner.safetensors".to_owned();
+    let err = HeadlessBus::new(lake(), &p, 10_000)
+        .map(|_| ())
+        .expect_err("no weights");
+    let text = err.to_string();
+    assert!(
+        text.contains("/nonexistent/planner.safetensors") && text.contains("train-planner"),
+        "{text}"
+    );
 }

@@ -24,7 +24,9 @@
 //! bit.
 use std::collections::VecDeque;
 
-use hetpatrol_asv::{AsvConfig, AsvInput, AsvNode, AsvOutput};
+use std::sync::Arc;
+
+use hetpatrol_asv::{ActionValues, AsvConfig, AsvInput, AsvNode, AsvOutput, AsvParams, AsvPlanner};
 use hetpatrol_coordinator::{
     CoordinatorConfig, CoordinatorInput, CoordinatorNode, CoordinatorOutput, FleetMetrics,
     IdlenessRates, MetricsReport,
@@ -54,6 +56,9 @@ pub enum BusError {
     /// The estimator cannot be built.
     #[error(transparent)]
     Estimator(#[from] select::SelectError),
+    /// The learned ASV planner's network cannot be had.
+    #[error("asv planner ddqn: {0}")]
+    Planner(String),
     /// The fleet did not answer a state (a handler refused what another sent).
     #[error("the fleet stalled: {0}")]
     Stalled(String),
@@ -141,6 +146,25 @@ impl HeadlessBus {
         seed: u64,
         estimator: Box<dyn Estimator>,
     ) -> Result<(HeadlessBus, Vec<String>), BusError> {
+        let values = match params.asv.planner {
+            AsvPlanner::Ddqn => Some(ddqn_values(&params.asv)?),
+            _ => None,
+        };
+        HeadlessBus::with_values(loaded, params, seed, estimator, values)
+    }
+
+    /// [`HeadlessBus::with_estimator`] whose `ddqn` planners ask `values` (a trainer's
+    /// network) instead of the weights file the params name.
+    ///
+    /// # Errors
+    /// As [`HeadlessBus::new`].
+    pub fn with_values(
+        loaded: LoadedMap,
+        params: &FleetParams,
+        seed: u64,
+        estimator: Box<dyn Estimator>,
+        values: Option<Arc<dyn ActionValues>>,
+    ) -> Result<(HeadlessBus, Vec<String>), BusError> {
         let mut wp = params.world.clone();
         wp.seed = seed;
         let roster: Roster = wp.roster()?;
@@ -151,7 +175,7 @@ impl HeadlessBus {
         let rewards = params.coordinator.reward_model();
         let asvs = (0..roster.asvs)
             .map(|k| {
-                AsvNode::new(
+                let node = AsvNode::new(
                     loaded.clone(),
                     roster.clone(),
                     params.asv.clone(),
@@ -163,7 +187,11 @@ impl HeadlessBus {
                         horizon_s,
                         rewards,
                     },
-                )
+                );
+                match &values {
+                    Some(v) => node.with_values(Arc::clone(v)),
+                    None => node,
+                }
             })
             .collect();
         let drones = (0..roster.drones)
@@ -569,5 +597,27 @@ impl HeadlessBus {
             self.estimator.observations().visited(),
             self.world.truth(),
         )
+    }
+}
+
+/// The `ddqn` planners' network, from the weights file `params` name.
+///
+/// # Errors
+/// The file is missing or does not fit, or this build has no libtorch.
+pub fn ddqn_values(params: &AsvParams) -> Result<Arc<dyn ActionValues>, BusError> {
+    #[cfg(feature = "vae")]
+    {
+        let v = hetpatrol_asv::ddqn::network::NetworkValues::load(std::path::Path::new(
+            &params.ddqn_weights,
+        ))
+        .map_err(|e| BusError::Planner(e.to_string()))?;
+        Ok(Arc::new(v))
+    }
+    #[cfg(not(feature = "vae"))]
+    {
+        Err(BusError::Planner(format!(
+            "{}: this build has no libtorch (build with the `vae` feature)",
+            params.ddqn_weights
+        )))
     }
 }

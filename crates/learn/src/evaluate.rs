@@ -134,7 +134,10 @@ pub struct ModelFile {
 }
 
 /// SHA-256 of a file, hex.
-fn sha256_hex(path: &Path) -> Result<String> {
+///
+/// # Errors
+/// The file cannot be read.
+pub fn sha256_hex(path: &Path) -> Result<String> {
     use sha2::{Digest, Sha256};
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     Ok(Sha256::digest(&bytes)

@@ -11,6 +11,9 @@
 //!   network alone, one pass, uint8 frames) or the estimator node's (`hetpatrol evaluate`;
 //!   feature `vae`).
 //!
+//! * `planner` — the learned ASV planner (dueling double DQN, prioritised replay) trained on
+//!   the headless fleet (`hetpatrol train-planner`; feature `vae`).
+//!
 //! Episodes come from `hetpatrol_fleet::HeadlessBus`: the same node cores that run live, so a
 //! model is trained on exactly what the estimator node will be fed.
 #![warn(missing_docs)]
@@ -21,5 +24,7 @@ pub mod dataset;
 #[cfg(feature = "vae")]
 pub mod evaluate;
 pub mod npy;
+#[cfg(feature = "vae")]
+pub mod planner;
 #[cfg(feature = "vae")]
 pub mod train;

@@ -70,6 +70,7 @@ pub trait PathPlanner {
                     goal: from,
                     score: 0.0,
                     ends: Vec::new(),
+                    decision: None,
                 });
             claimed.add(scene, &plan);
             goals.push(plan.goal);
@@ -83,10 +84,23 @@ pub trait PathPlanner {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::ddqn::HEADINGS;
     use crate::testing::{open, scene};
-    use crate::{Greedy, GuidedPlanner, Mcts};
+    use crate::{ActionValues, Ddqn, Greedy, GuidedPlanner, Mcts, Observation};
     use hetpatrol_grid::Disk;
     use proptest::prelude::*;
+
+    /// Values scrambled from what is seen: any network's, as far as safety goes.
+    struct Scrambled(u64);
+    impl ActionValues for Scrambled {
+        fn values(&self, o: &Observation) -> Option<[f32; HEADINGS]> {
+            let mut h = o.fingerprint() ^ self.0;
+            Some(std::array::from_fn(|_| {
+                h = h.wrapping_mul(0x9e37_79b9_7f4a_7c15).rotate_left(17);
+                (h >> 40) as f32
+            }))
+        }
+    }
 
     proptest! {
         /// Every guided planner's consensus on random maps and fleets: as many plans as
@@ -116,6 +130,7 @@ mod tests {
             for planner in [
                 GuidedPlanner::Greedy(Greedy::new(2)),
                 GuidedPlanner::Mcts(Mcts::new(12, 30)),
+                GuidedPlanner::Ddqn(Ddqn::new(std::sync::Arc::new(Scrambled(seed)))),
             ] {
                 let plans = planner.consensus(&s, &fleet, &due, &[]);
                 prop_assert_eq!(&plans, &planner.consensus(&s, &fleet, &due, &[]));

@@ -24,7 +24,7 @@
 use hetpatrol_grid::{Cell, Disk, GridMap, Heading};
 
 use crate::walk::Walk;
-use crate::PathPlanner;
+use crate::{Decision, PathPlanner, Tracks};
 
 /// What a plan is scored against: one state of the fleet.
 #[derive(Clone, Copy, Debug)]
@@ -43,6 +43,8 @@ pub struct Scene<'a> {
     pub lambda: f64,
     /// Mini-moves per move.
     pub movement_length: u32,
+    /// The vehicles' last move ends, for the learned planner (the others do not read it).
+    pub tracks: Option<&'a Tracks>,
 }
 
 /// A chosen path.
@@ -54,6 +56,8 @@ pub struct Plan {
     pub score: f64,
     /// The end cell of every move of the path.
     pub ends: Vec<Cell>,
+    /// What the learned planner saw and chose (the other planners leave it empty).
+    pub decision: Option<Box<Decision>>,
 }
 
 /// The reward-greedy planner: exhaustive over the `8^horizon` heading sequences.
@@ -126,6 +130,7 @@ impl Search<'_, '_> {
                     goal: self.ends[0],
                     score,
                     ends: self.ends.clone(),
+                    decision: None,
                 });
             }
         }
@@ -241,6 +246,7 @@ mod tests {
                 goal: Cell::new(0, 2),
                 score: 0.0,
                 ends: vec![Cell::new(0, 2)],
+                decision: None,
             },
         );
         // From column 3 the planner goes east (fresh cells), not west into the claim.

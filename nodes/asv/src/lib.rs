@@ -8,7 +8,9 @@
 //! * [`Lawnmower`] — a back-and-forth sweep along the rows, lanes `lane` cells apart.
 //! * [`Greedy`] — reward-greedy on the importance estimate, exhaustive `horizon` moves deep.
 //! * [`Mcts`] — receding-horizon UCT on the same reward, `mcts_depth` moves deep.
-//! * [`GuidedPlanner`] — the guided ones (greedy, mcts) behind one fleet consensus.
+//! * [`Ddqn`] — a learned dueling double DQN over egocentric windows of the same maps
+//!   ([`ddqn`]); its network comes in as [`ActionValues`].
+//! * [`GuidedPlanner`] — the guided ones (greedy, mcts, ddqn) behind one fleet consensus.
 //! * [`AsvNode`] — the `asv` node's handler: decides when its vehicle is due (it reached its
 //!   goal, or the move's time is up), plans from its own pose and the other vehicles' poses,
 //!   and publishes the goal and a claim (also its heartbeat); with a `mavros` bridge it also
@@ -30,6 +32,7 @@
 #![warn(missing_docs)]
 
 mod consensus;
+pub mod ddqn;
 mod greedy;
 mod lawnmower;
 mod mcts;
@@ -41,6 +44,7 @@ mod testing;
 mod walk;
 
 pub use consensus::PathPlanner;
+pub use ddqn::{ActionValues, Ddqn, Decision, Observation, Tracks};
 pub use greedy::{Claimed, Greedy, Plan, Scene};
 pub use hetpatrol_protocol::Bridge;
 pub use lawnmower::Lawnmower;
@@ -53,6 +57,7 @@ use hetpatrol_protocol::Helm;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// The ASV planners.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -69,12 +74,17 @@ pub enum AsvPlanner {
     /// Receding-horizon UCT on the importance estimate ([`Mcts`]), in consensus with the
     /// other ASVs.
     Mcts,
+    /// The learned dueling double DQN ([`Ddqn`]), in consensus with the other ASVs.
+    Ddqn,
 }
 
 impl AsvPlanner {
     /// Whether the planner reads the importance estimate and the idleness map.
     pub fn guided(self) -> bool {
-        matches!(self, AsvPlanner::Greedy | AsvPlanner::Mcts)
+        matches!(
+            self,
+            AsvPlanner::Greedy | AsvPlanner::Mcts | AsvPlanner::Ddqn
+        )
     }
 
     /// The planner's name, as `asv:planner` spells it.
@@ -84,28 +94,36 @@ impl AsvPlanner {
             AsvPlanner::Lawnmower => "lawnmower",
             AsvPlanner::Greedy => "greedy",
             AsvPlanner::Mcts => "mcts",
+            AsvPlanner::Ddqn => "ddqn",
         }
     }
 }
 
 /// A guided planner, deciding for the vehicles due in one state together.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum GuidedPlanner {
     /// [`Greedy`].
     Greedy(Greedy),
     /// [`Mcts`].
     Mcts(Mcts),
+    /// [`Ddqn`].
+    Ddqn(Ddqn),
 }
 
 impl GuidedPlanner {
-    /// The guided planner `params` select, if any.
-    pub fn from_params(params: &AsvParams) -> Option<GuidedPlanner> {
+    /// The guided planner `params` select, if any; `values` are the learned planner's (a
+    /// `ddqn` planner without them is none: its node holds).
+    pub fn from_params(
+        params: &AsvParams,
+        values: Option<Arc<dyn ActionValues>>,
+    ) -> Option<GuidedPlanner> {
         match params.planner {
             AsvPlanner::Greedy => Some(GuidedPlanner::Greedy(Greedy::new(params.horizon))),
             AsvPlanner::Mcts => Some(GuidedPlanner::Mcts(Mcts::new(
                 params.mcts_depth,
                 params.mcts_rollouts,
             ))),
+            AsvPlanner::Ddqn => values.map(|v| GuidedPlanner::Ddqn(Ddqn::new(v))),
             AsvPlanner::Random | AsvPlanner::Lawnmower => None,
         }
     }
@@ -123,6 +141,7 @@ impl PathPlanner for GuidedPlanner {
         match self {
             GuidedPlanner::Greedy(g) => g.plan_path(scene, from, claimed, blocked),
             GuidedPlanner::Mcts(m) => m.plan_path(scene, from, claimed, blocked),
+            GuidedPlanner::Ddqn(d) => d.plan_path(scene, from, claimed, blocked),
         }
     }
 
@@ -130,9 +149,13 @@ impl PathPlanner for GuidedPlanner {
         match self {
             GuidedPlanner::Greedy(g) => g.optimism(scene, from, blocked),
             GuidedPlanner::Mcts(m) => m.optimism(scene, from, blocked),
+            GuidedPlanner::Ddqn(d) => d.optimism(scene, from, blocked),
         }
     }
 }
+
+/// Where the shipped `ddqn` weights are, relative to the project root.
+pub const DEFAULT_DDQN_WEIGHTS: &str = "models/ddqn.safetensors";
 
 /// `asv` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -140,7 +163,8 @@ impl PathPlanner for GuidedPlanner {
 pub struct AsvParams {
     /// Planner: `random` (the thesis's random non-redundant mover), `lawnmower` (a sweep,
     /// lanes `lane` cells apart), `greedy` (reward-greedy on the estimate, looking `horizon`
-    /// moves ahead) or `mcts` (UCT, `mcts_depth` moves deep, `mcts_rollouts` iterations).
+    /// moves ahead), `mcts` (UCT, `mcts_depth` moves deep, `mcts_rollouts` iterations) or
+    /// `ddqn` (the learned planner, weights from `ddqn_weights`).
     pub planner: AsvPlanner,
     /// Moves the greedy planner looks ahead (1–4; 8^horizon paths per decision).
     pub horizon: u32,
@@ -148,6 +172,9 @@ pub struct AsvParams {
     pub mcts_depth: u32,
     /// Tree iterations per mcts decision (1–10000).
     pub mcts_rollouts: u32,
+    /// The `ddqn` planner's weights (safetensors, from `hetpatrol train-planner`), relative
+    /// to the current directory unless absolute.
+    pub ddqn_weights: String,
     /// Cells between the lawnmower's lanes (1–64); a shift is made of whole moves, so it is
     /// rounded up to a multiple of `movement_length`. 4 makes lanes of the default radius-2
     /// disk overlap by one row.
@@ -170,6 +197,7 @@ impl Default for AsvParams {
             horizon: 2,
             mcts_depth: 10,
             mcts_rollouts: 100,
+            ddqn_weights: DEFAULT_DDQN_WEIGHTS.to_owned(),
             lane: 4,
             lookahead: 4,
             bridge: Bridge::Sim,
@@ -197,6 +225,13 @@ impl Validate for AsvParams {
                 "mcts_rollouts",
                 self.mcts_rollouts,
                 "must be in [1, 10000]",
+            ));
+        }
+        if self.ddqn_weights.trim().is_empty() {
+            return Err(Invalid::new(
+                "ddqn_weights",
+                &self.ddqn_weights,
+                "must name a weights file",
             ));
         }
         if !(1..=64).contains(&self.lane) {

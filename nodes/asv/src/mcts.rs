@@ -172,6 +172,7 @@ impl Mcts {
             goal: nodes[first].end,
             score: nodes[first].mean(),
             ends,
+            decision: None,
         })
     }
 

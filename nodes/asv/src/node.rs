@@ -1,7 +1,7 @@
 //! The `asv` node's handler: when the vehicle is due, where it goes next.
 //!
 //! The planner sees what a real system has: its own pose, the other vehicles' poses (`/tf`),
-//! the map, the other planners' claims and, for the guided planners (`greedy`, `mcts`), the latest
+//! the map, the other planners' claims and, for the guided planners (`greedy`, `mcts`, `ddqn`), the latest
 //! importance estimate and ASV idleness map ([`Guidance`]). It decides for itself when its
 //! vehicle is due:
 //!
@@ -30,8 +30,10 @@ use hetpatrol_protocol::{
 };
 
 use crate::{
-    AsvParams, AsvPlanner, Bridge, GuidedPlanner, Lawnmower, PathPlanner, RandomNonRedundant, Scene,
+    ActionValues, AsvParams, AsvPlanner, Bridge, Decision, GuidedPlanner, Lawnmower, PathPlanner,
+    RandomNonRedundant, Scene, Tracks,
 };
+use std::sync::Arc;
 
 /// The unguided planner a node runs when it is not guided.
 #[derive(Clone, Debug)]
@@ -137,6 +139,10 @@ pub struct AsvNode {
     /// A guided decision waiting for its state's maps: the own pose, and the ASVs that moved
     /// in that state.
     pending: Option<(VehiclePose, BTreeMap<AgentId, Cell>)>,
+    /// Every ASV's last move ends, from the poses (the learned planner's track layer).
+    tracks: Tracks,
+    /// The learned planner's last decision and the state it was made in.
+    decision: Option<(Stamp, Decision)>,
 }
 
 impl AsvNode {
@@ -155,7 +161,7 @@ impl AsvNode {
         } else {
             params.goal_timeout_factor
         };
-        let guided = GuidedPlanner::from_params(&params);
+        let guided = GuidedPlanner::from_params(&params, None);
         // The coordinator validated its radius; a bad one leaves the disk a single cell.
         let disk = Disk::new(cfg.rewards.influence_radius)
             .or_else(|_| Disk::new(0.0))
@@ -165,6 +171,8 @@ impl AsvNode {
             guidance: Guidance::new(loaded.map.water_mask()),
             disk,
             pending: None,
+            tracks: Tracks::default(),
+            decision: None,
             helm: Helm::new(cfg.agent, factor, params.heartbeat_s),
             gate: PoseGate::new(cfg.horizon_s),
             loaded,
@@ -175,6 +183,21 @@ impl AsvNode {
             others: BTreeMap::new(),
             claims: BTreeMap::new(),
         }
+    }
+
+    /// The node with the learned planner's action values: a `ddqn` node holds until it has
+    /// them (other planners ignore them).
+    #[must_use]
+    pub fn with_values(mut self, values: Arc<dyn ActionValues>) -> AsvNode {
+        if self.params.planner == AsvPlanner::Ddqn {
+            self.guided = GuidedPlanner::from_params(&self.params, Some(values));
+        }
+        self
+    }
+
+    /// The learned planner's last decision, with the state it was made in.
+    pub fn decision(&self) -> Option<&(Stamp, Decision)> {
+        self.decision.as_ref()
     }
 
     /// Starts a new episode of `seed`.
@@ -190,11 +213,13 @@ impl AsvNode {
         self.claims.clear();
         self.guidance.reset();
         self.pending = None;
+        self.tracks.clear();
+        self.decision = None;
     }
 
     /// Whether the planner reads the estimate and the idleness map.
     pub fn guided(&self) -> bool {
-        self.guided.is_some()
+        self.guided.is_some() || self.params.planner == AsvPlanner::Ddqn
     }
 
     /// The vehicle.
@@ -267,6 +292,7 @@ impl AsvNode {
                     }
                     if p.agent.kind == AgentKind::Asv {
                         moved.insert(p.agent, (p.stamp, p.cell));
+                        self.tracks.saw(p.agent, p.cell);
                     }
                 }
                 // Decide after the whole message: the others' poses of the same state count.
@@ -287,6 +313,7 @@ impl AsvNode {
                         cell: self.loaded.map.nearest_water(p.cell),
                         ..p
                     };
+                    self.tracks.saw(p.agent, p.cell);
                     self.own_pose(p, [(p.agent, p.cell)].into(), out);
                 }
                 Err(r) => out.push(AsvOutput::Rejected(r)),
@@ -350,7 +377,7 @@ impl AsvNode {
 
     /// The guided decision of the pending pose, once its state's maps are in.
     fn decide_guided(&mut self, out: &mut Vec<AsvOutput>) {
-        let (Some(planner), Some((p, _))) = (self.guided, self.pending.as_ref()) else {
+        let Some((p, _)) = self.pending.as_ref() else {
             return;
         };
         if !self.guidance.ready(p.stamp, self.cfg.lockstep) {
@@ -369,6 +396,7 @@ impl AsvNode {
             tau: self.cfg.rewards.forgetting_factor as f32,
             lambda: self.cfg.rewards.min_information_importance,
             movement_length: self.cfg.kinematics.movement_length,
+            tracks: Some(&self.tracks),
         };
         // Every ASV where it is; those that moved with this one decide with it, in
         // lockstep (free running, each decides alone against the others' claims).
@@ -385,10 +413,16 @@ impl AsvNode {
             .filter(|(a, _)| a.kind == AgentKind::Asv && !due.contains(a))
             .map(|(_, c)| c.cell)
             .collect();
-        let plans = planner.consensus(&scene, &fleet, &due, &taken);
-        let (cell, score) = plans
-            .get(&self.cfg.agent)
+        // A `ddqn` node without its values holds: the shell and the bus refuse to start one.
+        let mut plans = match &self.guided {
+            Some(planner) => planner.consensus(&scene, &fleet, &due, &taken),
+            None => BTreeMap::new(),
+        };
+        let own = plans.remove(&self.cfg.agent);
+        let (cell, score) = own
+            .as_ref()
             .map_or((p.cell, 0.0), |plan| (plan.goal, plan.score));
+        self.decision = own.and_then(|plan| plan.decision).map(|d| (p.stamp, *d));
         let (goal, claim) = self
             .helm
             .decide(cell, self.cfg.kinematics.asv_move_s(), score);
@@ -543,6 +577,7 @@ mod tests {
             tau: 0.01,
             lambda: 1.0,
             movement_length: 2,
+            tracks: None,
         };
         let fleet = [(a0, Cell::new(5, 2)), (a1, Cell::new(5, 6))].into();
         let plans = crate::Greedy::new(2).consensus(&scene, &fleet, &[a0, a1], &[]);

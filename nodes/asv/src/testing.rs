@@ -24,6 +24,7 @@ pub(crate) fn scene<'a>(
         tau: 0.01,
         lambda: 1.0,
         movement_length: 2,
+        tracks: None,
     }
 }
 

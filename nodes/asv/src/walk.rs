@@ -9,7 +9,13 @@ use crate::{Claimed, Scene};
 
 /// The end of a move of `length` mini-moves along `h` from `from`, stopping before land and
 /// before any cell of `blocked`; `None` when the first mini-move cannot be made.
-fn move_end(map: &GridMap, from: Cell, h: Heading, length: u32, blocked: &[Cell]) -> Option<Cell> {
+pub(crate) fn move_end(
+    map: &GridMap,
+    from: Cell,
+    h: Heading,
+    length: u32,
+    blocked: &[Cell],
+) -> Option<Cell> {
     let mut at = from;
     for _ in 0..length {
         let next = at.offset(h, 1);

@@ -68,8 +68,12 @@ pub struct DroneParams {
     pub noise: NoiseKind,
     /// Side of the sharp centre of the fisheye filter.
     pub fisheye_side: usize,
-    /// Planner: `random`.
+    /// Planner: `random` (a random water cell) or `idleness` (the square with the most
+    /// estimate-weighted total idleness per second of flight).
     pub planner: DronePlanner,
+    /// The `idleness` planner takes off a photo's worth what its own event ages the lake
+    /// (τ on every cell of the total idleness).
+    pub event_cost: bool,
     /// How the drone is reached: `sim`, `ros` or `mavros`.
     pub bridge: Bridge,
     /// The claim goes out again every this many seconds: the planner's heartbeat.
@@ -85,6 +89,7 @@ impl Default for DroneParams {
             noise: NoiseKind::NoNoise,
             fisheye_side: 5,
             planner: DronePlanner::Random,
+            event_cost: true,
             bridge: Bridge::Sim,
             heartbeat_s: 1.0,
             goal_timeout_factor: 3.0,

@@ -96,6 +96,8 @@ pub struct DroneNode {
     gate: PoseGate,
     scratch: Patch,
     seeker: Option<IdlenessSeeker>,
+    /// The seeker costs a photo's own event (`event_cost`).
+    event_cost: bool,
     guidance: Guidance,
     pending: Option<VehiclePose>,
     claims: BTreeMap<AgentId, Cell>,
@@ -118,6 +120,7 @@ impl DroneNode {
         };
         DroneNode {
             seeker: (params.planner == DronePlanner::Idleness).then_some(IdlenessSeeker),
+            event_cost: params.event_cost,
             guidance: Guidance::new(loaded.map.water_mask()),
             pending: None,
             claims: BTreeMap::new(),
@@ -334,6 +337,11 @@ impl DroneNode {
             importance,
             lambda: self.cfg.rewards.min_information_importance,
             side: self.cfg.side,
+            tau: if self.event_cost {
+                self.cfg.rewards.forgetting_factor
+            } else {
+                0.0
+            },
         };
         let taken: Vec<Cell> = self.claims.values().copied().collect();
         let kin = self.cfg.kinematics;

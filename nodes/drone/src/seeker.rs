@@ -4,8 +4,14 @@
 //! `Σ_{v ∈ square(c)} w_T(v)·(ω̂(v) + λ)` over the square's water cells (eq. 9's idleness,
 //! weighted by the estimate as eq. 4 weighs the ASVs'), and costs the flight from where the
 //! drone is. The planner picks the water cell other than the current one with the highest
-//! worth per second of flight. A summed-area table of the per-cell worth makes every square's
-//! sum O(1), so one decision is O(cells) whatever the camera's side.
+//! net worth per second of flight. A summed-area table of the per-cell worth makes every
+//! square's sum O(1), so one decision is O(cells) whatever the camera's side.
+//!
+//! The net worth takes off what the photo's own event costs: every event ages the total
+//! idleness of the whole lake by τ (SYSTEM.md §5), so a flight adds
+//! `C = Σ_{v ∈ water} min(τ, 1 − w_T(v))·(ω̂(v) + λ)` of weighted idleness besides what it
+//! resets. Without it (`Sky::tau` 0) the seeker favours short hops to fair squares, whose
+//! many events age the lake faster than the photos reset it.
 use hetpatrol_grid::{Cell, GridMap};
 
 /// Inclusive prefix sums of a row-major field: `sat[(r + 1)·(cols + 1) + c + 1]` is the sum
@@ -65,6 +71,9 @@ pub struct Sky<'a> {
     pub lambda: f64,
     /// The camera's square side (odd).
     pub side: usize,
+    /// Total idleness one more event adds (τ), which a photo's event costs the whole lake;
+    /// 0 leaves that cost out.
+    pub tau: f64,
 }
 
 /// The idleness-seeking drone planner.
@@ -98,6 +107,19 @@ impl IdlenessSeeker {
             let o = f64::from(sky.importance.get(i).copied().unwrap_or(0.0));
             w * (o + sky.lambda)
         });
+        let event_cost: f64 = if sky.tau > 0.0 {
+            map.water_cells()
+                .iter()
+                .filter_map(|&c| map.index(c))
+                .map(|i| {
+                    let w = f64::from(sky.idleness.get(i).copied().unwrap_or(0.0));
+                    let o = f64::from(sky.importance.get(i).copied().unwrap_or(0.0));
+                    sky.tau.min((1.0 - w).max(0.0)) * (o + sky.lambda)
+                })
+                .sum()
+        } else {
+            0.0
+        };
         let mut best: Option<(f64, Cell)> = None;
         for &c in map.water_cells() {
             if c == from {
@@ -105,9 +127,9 @@ impl IdlenessSeeker {
             }
             let t = flight_s(from.distance(c));
             let rate = if t > 0.0 {
-                worth.square(c, half) / t
+                (worth.square(c, half) - event_cost) / t
             } else {
-                0.0
+                f64::NEG_INFINITY
             };
             if best.is_none_or(|(b, _)| rate > b) {
                 best = Some((rate, c));
@@ -158,6 +180,7 @@ mod tests {
             importance: &importance,
             lambda: 0.0,
             side: 1,
+            tau: 0.0,
         };
         let p = IdlenessSeeker;
         assert_eq!(p.plan(&sky, Cell::new(0, 0), &[], |d| d), Cell::new(0, 2));
@@ -171,5 +194,31 @@ mod tests {
             p.plan(&sky, Cell::new(0, 2), &[], |d| d.max(1.0)),
             Cell::new(0, 2)
         );
+    }
+
+    #[test]
+    fn a_photos_own_event_is_costed() {
+        // A 1×9 strip, side 1, λ = 0, flight time = distance, τ = 0.1. Idleness 0.5
+        // everywhere (every cell ages the full 0.1 per event). ω̂: 1 at column 1 (1 away),
+        // 4 at column 8 (8 away), 0 elsewhere. One event costs C = 0.1·(1 + 4) = 0.5.
+        // Without the cost: column 1 pays 0.5/1 = 0.5 per s, column 8 2/8 = 0.25 per s.
+        // With it: column 1 nets (0.5 − 0.5)/1 = 0, column 8 (2 − 0.5)/8 = 0.1875 per s.
+        let map = GridMap::from_text("1 1 1 1 1 1 1 1 1\n").unwrap();
+        let mut importance = [0.0f32; 9];
+        importance[1] = 1.0;
+        importance[8] = 4.0;
+        let idleness = [0.5f32; 9];
+        let mut sky = Sky {
+            map: &map,
+            idleness: &idleness,
+            importance: &importance,
+            lambda: 0.0,
+            side: 1,
+            tau: 0.0,
+        };
+        let p = IdlenessSeeker;
+        assert_eq!(p.plan(&sky, Cell::new(0, 0), &[], |d| d), Cell::new(0, 1));
+        sky.tau = 0.1;
+        assert_eq!(p.plan(&sky, Cell::new(0, 0), &[], |d| d), Cell::new(0, 8));
     }
 }

@@ -1,5 +1,5 @@
-// Shared by the build scripts of hetpatrol-libtorch-check, hetpatrol-estimator, hetpatrol-fleet
-// and hetpatrol (included with `include!`): finds libtorch, checks its version, returns its lib
+// Shared by the build scripts of hetpatrol-libtorch-check, hetpatrol-estimator, hetpatrol-asv,
+// hetpatrol-fleet and hetpatrol (included with `include!`): finds libtorch, checks its version, returns its lib
 // folder.
 
 /// torch version for tch 0.24.0; keep in sync with scripts/setup-libtorch.
@@ -46,13 +46,16 @@ fn libtorch_lib_dir(workspace: &std::path::Path) -> std::path::PathBuf {
     lib.canonicalize().unwrap_or(lib)
 }
 
-/// The build script of a crate that links libtorch when its `vae` feature is on: gives its
+/// The build script of a crate that links libtorch when its `vae` (or the ASV's `ddqn`)
+/// feature is on: gives its
 /// binaries and tests an rpath to libtorch (rpath link args never propagate from tch to
 /// dependents). `workspace` is the workspace root relative to the crate's manifest folder.
 #[allow(dead_code)] // included by the check crate too, which has no rpath to emit
 fn rpath_when_vae(workspace: &str) {
     println!("cargo:rerun-if-changed=build.rs");
-    if std::env::var_os("CARGO_FEATURE_VAE").is_none() {
+    if std::env::var_os("CARGO_FEATURE_VAE").is_none()
+        && std::env::var_os("CARGO_FEATURE_DDQN").is_none()
+    {
         return;
     }
     let manifest =
