@@ -627,8 +627,8 @@ fn tick_label(v: f64) -> String {
     }
 }
 
-/// Colours of the series of a plot, in order (Tab10).
-const SERIES_COLOURS: [RGBColor; 8] = [
+/// Colours of the series of a plot, in order (Tab10; they repeat beyond ten).
+const SERIES_COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -637,6 +637,8 @@ const SERIES_COLOURS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
 
 /// Draws line series `(name, points)` to a PNG; `log_y` for a log axis.
