@@ -84,7 +84,7 @@ drone_camera:
     # total idleness per second of flight.
     planner: random
     # idleness: take off a photo's worth what its own event ages the lake (τ everywhere;
-    # false where the coordinator has update_only_with_asv, which does not age it).
+    # nothing where the coordinator has update_only_with_asv, which does not age it).
     event_cost: true
     bridge: sim
     heartbeat_s: 1.0

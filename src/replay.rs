@@ -46,7 +46,10 @@ pub struct ReplayArgs {
     /// The fleet and its domain.
     #[command(flatten)]
     pub fleet: crate::record::FleetArgs,
-    /// Playing speed of a recording without lockstep: recorded seconds per wall second.
+    /// Playing speed of a recording without lockstep: recorded seconds per wall second. Only 1
+    /// is faithful: faster, the delivery jitter is squeezed with the recording, and the nodes
+    /// refuse messages stamped ahead of their replayed clock (the closing data count shows
+    /// what the estimator left out).
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
     /// PNG of the replay's end.
@@ -460,6 +463,41 @@ fn due(m: &Played) -> Option<Due> {
     }
 }
 
+/// One vehicle's data (water samples or snapshots): the distinct sequence numbers the
+/// recording holds, and how many of them the replayed estimator admitted.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DataAccount {
+    /// The vehicle.
+    pub agent: String,
+    /// Distinct messages recorded.
+    pub recorded: u64,
+    /// Messages the replayed estimator admitted.
+    pub admitted: u64,
+}
+
+/// Each recorded vehicle's data against what `estimator` admitted: a replay that leaves
+/// data out says so, since its estimate then is not the mission's.
+pub fn account(messages: &[Played], estimator: &EstimatorNode) -> Vec<DataAccount> {
+    let mut recorded: BTreeMap<String, std::collections::BTreeSet<u32>> = BTreeMap::new();
+    for m in messages {
+        if let Some(Due::Data(agent, seq)) = due(m) {
+            recorded.entry(agent).or_default().insert(seq);
+        }
+    }
+    recorded
+        .into_iter()
+        .map(|(agent, seqs)| {
+            let admitted = hetpatrol_protocol::AgentId::parse(&agent)
+                .map_or(0, |a| estimator.intake().admitted(a));
+            DataAccount {
+                agent,
+                recorded: seqs.len() as u64,
+                admitted,
+            }
+        })
+        .collect()
+}
+
 /// `hetpatrol replay`.
 ///
 /// # Errors
@@ -477,6 +515,21 @@ pub fn run(a: ReplayArgs) -> Result<ExitCode> {
         skipped = r.skipped,
         "replayed {}",
         a.recording.display()
+    );
+    let accounts = account(&messages, &r.estimator);
+    let (recorded, admitted) = accounts
+        .iter()
+        .fold((0, 0), |(r, m), a| (r + a.recorded, m + a.admitted));
+    for a in accounts.iter().filter(|a| a.admitted < a.recorded) {
+        tracing::warn!(
+            agent = %a.agent,
+            recorded = a.recorded,
+            admitted = a.admitted,
+            "the replayed estimator left out some of this vehicle's recorded data"
+        );
+    }
+    println!(
+        "samples and snapshots: {recorded} recorded, {admitted} admitted by the replayed estimator"
     );
     let name = a.recording.file_name().map_or_else(
         || a.recording.display().to_string(),

@@ -19,6 +19,10 @@ fn run(args: &[String]) -> std::process::Output {
 }
 
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn simulate_json_has_every_field() {
     let mut args = vec![
         "simulate".to_owned(),
@@ -96,6 +100,10 @@ fn npy_header(bytes: &[u8]) -> (String, Vec<usize>, usize) {
 }
 
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn dataset_writes_npy_files_and_a_sidecar() {
     let dir = tmp_dir("dataset");
     let mut args = vec![
@@ -516,6 +524,55 @@ fn a_recorded_launch_replays_to_its_final_metrics() {
         "{}",
         stderr(&bad)
     );
+}
+
+/// A free-running launch recorded and replayed at its recorded pace: the replayed estimator
+/// admits every water sample and snapshot the recording holds (domains 215 and 216). At 20×
+/// real time the nodes' 5 s free-running horizon is a quarter of a second of delivery delay
+/// between a report and the clock that covers it, which a loaded machine keeps to.
+#[test]
+fn a_free_running_recording_replays_with_all_its_data() {
+    let dir = tmp_dir("replay-free");
+    let p = |f: &str| dir.join(f).display().to_string();
+    let free = ["-p", "lockstep:=false", "-p", "estimator:estimator:=miopic"];
+    let mut args = vec![
+        "launch",
+        "--domain",
+        "215",
+        "--quiet",
+        "--rtf",
+        "20",
+        "--duration",
+        "10m",
+    ];
+    args.extend(free);
+    let (bag, png, csv) = (p("run.mcap"), p("live.png"), p("live.csv"));
+    args.extend(["--record", &bag, "--png", &png, "--csv", &csv]);
+    let live = hetpatrol(&args);
+    assert!(live.status.success(), "launch: {}", stderr(&live));
+    let (png, csv) = (p("replay.png"), p("replay.csv"));
+    let mut args = vec![
+        "replay", &bag, "--domain", "216", "--png", &png, "--csv", &csv,
+    ];
+    args.extend(free);
+    let replay = hetpatrol(&args);
+    assert!(replay.status.success(), "replay: {}", stderr(&replay));
+    let out = stdout(&replay);
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("samples and snapshots: "))
+        .unwrap_or_else(|| panic!("no data account in: {out}"));
+    let numbers: Vec<u64> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let [recorded, admitted] = numbers[..] else {
+        panic!("{line}");
+    };
+    // 10 sim minutes: about five moves of 102 s for each of 4 ASVs, a sample each, and the
+    // drone's photos.
+    assert!(recorded >= 10, "{line}");
+    assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
 }
 
 /// One HTTP GET on loopback: the status line and the body.

@@ -24,13 +24,37 @@ fn summary(drone_visited_square: bool, episodes: usize) -> Summary {
 }
 
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn reference_map_loads() {
     let map = reference_map();
     assert_eq!(map.shape(), (57, 60));
     assert_eq!(map.water_count(), 2217);
 }
 
+/// Our own drawing of the lake, at its own cell size, holds about as much water as the
+/// reference grid (within 15%).
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
+fn the_embedded_lake_holds_about_the_reference_water() {
+    let ours = hetpatrol_grid::default_lake().water_count() as f64;
+    let theirs = reference_map().water_count() as f64;
+    assert!(
+        (ours / theirs - 1.0).abs() < 0.15,
+        "{ours} vs {theirs} water cells"
+    );
+}
+
+#[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn coverage_with_the_drone_visited_square() {
     let s = summary(true, 50);
     let c90 = s.coverage90_step_mean.expect("90% coverage reached");
@@ -52,6 +76,10 @@ fn coverage_with_the_drone_visited_square() {
 }
 
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn coverage_idleness_and_timing_without_the_square() {
     let s = summary(false, 50);
     let c = s.coverage_mean_by_step[320];
@@ -79,6 +107,10 @@ fn coverage_idleness_and_timing_without_the_square() {
 }
 
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn ground_truth_statistics_over_200_seeds() {
     let s = summary(false, 200);
     assert!(

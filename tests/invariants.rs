@@ -104,6 +104,26 @@ fn reset_replays_an_episode_exactly() {
     assert_ne!(run(&mut f), first, "another seed gives another episode");
 }
 
+/// Where drone-only events age nothing (`update_only_with_asv`), the idleness drone's photo
+/// costs nothing, so `event_cost` changes nothing; where they age the lake, it changes where
+/// the drone flies.
+#[test]
+fn a_photos_event_costs_only_where_drone_events_age_the_lake() {
+    let run = |only_asv: bool, cost: bool| {
+        let mut p = params(NoiseKind::NoNoise, false, false);
+        p.drone.planner = hetpatrol_drone::DronePlanner::Idleness;
+        p.drone.event_cost = cost;
+        p.coordinator.update_only_with_asv = only_asv;
+        let (mut f, _) = HeadlessBus::new(lake(), &p, 11).expect("fleet");
+        for _ in 0..120 {
+            f.step().expect("step");
+        }
+        f.trails().clone()
+    };
+    assert_eq!(run(true, true), run(true, false));
+    assert_ne!(run(false, true), run(false, false));
+}
+
 #[test]
 fn no_drone_fleet_moves_asvs_every_event() {
     let p = params(NoiseKind::NoNoise, false, false).without_drones();

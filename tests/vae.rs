@@ -227,6 +227,10 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
 }
 
 #[test]
+#[cfg_attr(
+    no_reference_grid,
+    ignore = "needs ../shared/data/ypacarai_57x60.txt, the reference grid, absent beside this clone (touch build.rs once it is there)"
+)]
 fn evaluate_prints_a_table_and_json_keyed_by_model() {
     let png = tmp_dir("eval").join("curves.png");
     let map = reference_map_path().display().to_string();

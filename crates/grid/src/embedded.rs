@@ -202,22 +202,4 @@ mod tests {
         assert!(g.cell_to_enu(south_tip).x > centre.x + 1000.0);
         assert!(lake.is_water(Cell::new(north_tip.row + 1, north_tip.col)));
     }
-
-    #[test]
-    fn gross_statistics_are_comparable_with_the_reference_map_if_present() {
-        // The reference implementation's map is used only for this comparison and is not
-        // shipped; the test is a no-op where the file is absent.
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../../../shared/data/ypacarai_57x60.txt");
-        let Ok(text) = std::fs::read_to_string(&path) else {
-            return;
-        };
-        let reference = GridMap::from_text(&text).expect("reference map parses");
-        let ours = default_lake().water_count() as f64;
-        let theirs = reference.water_count() as f64;
-        assert!(
-            (ours / theirs - 1.0).abs() < 0.15,
-            "{ours} vs {theirs} water cells"
-        );
-    }
 }

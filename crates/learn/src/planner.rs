@@ -16,12 +16,19 @@
 //! episode: every ASV node computes the whole fleet's consensus, and all of them must agree
 //! on what each vehicle does.
 //!
-//! Validation runs the greedy policy on held-out seeds 20000.. and scores the ASV weighted
-//! idleness `Σ w_A·GT / |water|` at the episode's last frame (lower is better), next to the
-//! random fleet's on the same seeds. The best network by that score is `best.safetensors`, the
-//! last `last.safetensors`, each with its target network and optimiser moments beside it, and
-//! `state.json` for `--resume`; `validation.csv` and `validation.png` hold the curve. The replay memory is not saved: a resumed run refills it
-//! before it learns again.
+//! Episodes take turns over the lake kinds of `--lakes`: the fixed map, and generated lakes
+//! (a new one per episode, as `hetpatrol train` draws them). The windows the network sees are
+//! centred on the vehicle, so a network trained on many lakes is one that transfers to a lake
+//! it has never seen.
+//!
+//! Validation runs the network's greedy policy on held-out seeds 20000.. of every lake kind
+//! and scores the ASV weighted idleness `Σ w_A·GT / |water|` at the episode's last frame
+//! (lower is better), next to the random movers' and the greedy planner's on the same seeds.
+//! The best network by that score is `best.safetensors`, the last `last.safetensors`, each
+//! with its target network and optimiser moments beside it, and `state.json` for `--resume`;
+//! `validation.csv` and `validation.png` hold the curve. The replay memory is not saved: a
+//! resumed run refills it before it learns again. `--init` starts a new run from trained
+//! weights, which are then the first candidate for the best.
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
@@ -36,6 +43,7 @@ use hetpatrol_estimator::vae::tch::{self, nn::Module, Device, Kind, Tensor};
 use hetpatrol_fleet::{FleetParams, HeadlessBus, ScenarioArgs};
 use hetpatrol_grid::{Disk, LoadedMap};
 use hetpatrol_protocol::Stamp;
+use hetpatrol_world::lakes::LakeShape;
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -43,7 +51,7 @@ use serde::{Deserialize, Serialize};
 use tracing::info;
 
 use crate::adam::Adam;
-use crate::train::VALIDATION_SEED0;
+use crate::train::{lake_of_episode, parse_lakes, parse_range, LakeKind, VALIDATION_SEED0};
 
 /// First seed of training episodes: apart from the test (10000..) and validation (20000..)
 /// seeds, and from the estimator's training seeds.
@@ -116,6 +124,21 @@ pub struct TrainPlannerArgs {
     /// Output folder: checkpoints, `state.json`, `validation.csv`, `card.json`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Lakes the episodes take turns on: `embedded` (the fixed map: --map, the params'
+    /// map_file or the embedded lake) and `random` (a new generated lake each episode, the
+    /// fleet started together at a random place on it). Validation covers the same kinds.
+    #[arg(long, default_value = "embedded")]
+    pub lakes: String,
+    /// Rows of generated random lakes, `MIN-MAX`.
+    #[arg(long, value_name = "MIN-MAX", default_value = "32-112", value_parser = parse_range)]
+    pub lake_rows: (usize, usize),
+    /// Columns of generated random lakes, `MIN-MAX`.
+    #[arg(long, value_name = "MIN-MAX", default_value = "24-80", value_parser = parse_range)]
+    pub lake_cols: (usize, usize),
+    /// Start from these weights (online and target network) instead of a fresh network; the
+    /// optimiser and the replay memory start empty.
+    #[arg(long, value_name = "WEIGHTS", conflicts_with = "resume")]
+    pub init: Option<PathBuf>,
 }
 
 fn parse_pair(s: &str) -> Result<(f64, f64), String> {
@@ -310,6 +333,7 @@ impl Memory {
 
 /// Where a run stands, for `--resume`.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
 struct State {
     episodes: usize,
     gradient_steps: usize,
@@ -317,6 +341,8 @@ struct State {
     best_validation: Option<f64>,
     best_episode: Option<usize>,
     random_validation: Option<f64>,
+    /// The greedy planner's score on the same seeds: the planner to beat.
+    greedy_validation: Option<f64>,
     seconds: f64,
 }
 
@@ -327,6 +353,7 @@ struct Card<'a> {
     parameters: i64,
     algorithm: &'static str,
     lake: String,
+    init: Option<String>,
     fleet: String,
     lambda: f64,
     estimator: &'a str,
@@ -349,6 +376,7 @@ struct Card<'a> {
     best_validation: Option<f64>,
     best_episode: Option<usize>,
     random_validation: Option<f64>,
+    greedy_validation: Option<f64>,
     seconds: f64,
     machine: String,
     command: String,
@@ -371,13 +399,109 @@ fn final_weighted_idleness(bus: &mut HeadlessBus, seed: u64, frames: usize) -> R
     Ok(idleness.weighted(idleness.asv(), bus.world().truth().values()))
 }
 
-/// Mean over the validation seeds.
-fn validate(bus: &mut HeadlessBus, episodes: usize, frames: usize) -> Result<f64> {
-    let mut s = 0.0;
-    for k in 0..episodes {
-        s += final_weighted_idleness(bus, VALIDATION_SEED0 + k as u64, frames)?;
+/// Where the episodes happen: the fixed map, generated lakes, or both in turn.
+struct Lakes {
+    kinds: Vec<LakeKind>,
+    fixed: LoadedMap,
+    shape: LakeShape,
+}
+
+impl Lakes {
+    /// The kind of lake of training episode `episode` (counted over the whole run, so a
+    /// resumed run keeps the rotation).
+    fn kind(&self, episode: usize) -> &LakeKind {
+        &self.kinds[episode % self.kinds.len()]
     }
-    Ok(s / episodes.max(1) as f64)
+
+    /// A fleet for episode `seed` of `kind` whose ASVs ask `values`.
+    fn bus(
+        &self,
+        kind: &LakeKind,
+        params: &FleetParams,
+        seed: u64,
+        values: Option<Arc<dyn ActionValues>>,
+    ) -> Result<HeadlessBus> {
+        let (loaded, p) = match kind {
+            LakeKind::Fixed(_) => (self.fixed.clone(), params.clone()),
+            LakeKind::Random => {
+                let (map, p) = lake_of_episode(kind, params, seed, &self.shape);
+                let loaded = LoadedMap::from_map(map, p.world.cell_size_m, "random lake")?;
+                (loaded, p)
+            }
+        };
+        let (bus, _) = HeadlessBus::with_values(loaded, &p, seed, estimator_of(&p)?, values)?;
+        Ok(bus)
+    }
+
+    /// `episodes` validation episodes (seeds 20000..) of every kind: one fleet for the fixed
+    /// map, reset per seed, and one per random lake.
+    fn validation(
+        &self,
+        params: &FleetParams,
+        episodes: usize,
+        values: Option<Arc<dyn ActionValues>>,
+    ) -> Result<Validation> {
+        let mut v = Validation::default();
+        for kind in &self.kinds {
+            let first = v.buses.len();
+            for k in 0..episodes {
+                let seed = VALIDATION_SEED0 + k as u64;
+                if k == 0 || matches!(kind, LakeKind::Random) {
+                    v.buses.push(self.bus(kind, params, seed, values.clone())?);
+                }
+                let bus = if matches!(kind, LakeKind::Fixed(_)) {
+                    first
+                } else {
+                    v.buses.len() - 1
+                };
+                v.episodes.push((kind_name(kind), bus, seed));
+            }
+        }
+        Ok(v)
+    }
+}
+
+/// The per-kind validation scores as trailing CSV columns.
+fn columns(by_kind: &[(&'static str, f64)]) -> String {
+    by_kind.iter().map(|(_, v)| format!(",{v:.6}")).collect()
+}
+
+fn kind_name(kind: &LakeKind) -> &'static str {
+    match kind {
+        LakeKind::Fixed(_) => "embedded",
+        LakeKind::Random => "random",
+    }
+}
+
+/// The held-out episodes a network is scored on.
+#[derive(Default)]
+struct Validation {
+    buses: Vec<HeadlessBus>,
+    /// (lake kind, fleet, seed) per episode.
+    episodes: Vec<(&'static str, usize, u64)>,
+}
+
+impl Validation {
+    /// The mean ASV weighted idleness over every episode, and per lake kind.
+    fn score(&mut self, frames: usize) -> Result<(f64, Vec<(&'static str, f64)>)> {
+        let mut by_kind: Vec<(&'static str, f64, usize)> = Vec::new();
+        for &(kind, bus, seed) in &self.episodes {
+            let v = final_weighted_idleness(&mut self.buses[bus], seed, frames)?;
+            match by_kind.iter_mut().find(|(k, _, _)| *k == kind) {
+                Some(e) => (e.1, e.2) = (e.1 + v, e.2 + 1),
+                None => by_kind.push((kind, v, 1)),
+            }
+        }
+        let n: usize = by_kind.iter().map(|e| e.2).sum();
+        let total: f64 = by_kind.iter().map(|e| e.1).sum();
+        Ok((
+            total / n.max(1) as f64,
+            by_kind
+                .into_iter()
+                .map(|(k, s, n)| (k, s / n.max(1) as f64))
+                .collect(),
+        ))
+    }
 }
 
 fn estimator_of(params: &FleetParams) -> Result<Box<dyn hetpatrol_estimator::Estimator>> {
@@ -464,10 +588,14 @@ fn save_checkpoint(dir: &Path, name: &str, l: &Learner) -> Result<()> {
 /// `validation.png` from `validation.csv`: the learned fleet's score against the random one's.
 fn plot_validation(dir: &Path) -> Result<()> {
     let text = std::fs::read_to_string(dir.join("validation.csv")).context("validation.csv")?;
+    let greedy: Option<f64> = std::fs::read_to_string(dir.join("state.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<State>(&t).ok())
+        .and_then(|s| s.greedy_validation);
     let (mut learned, mut random) = (Vec::new(), Vec::new());
     for line in text.lines().skip(1) {
         let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
-        if let [episode, _, _, _, v, r] = f[..] {
+        if let [episode, _, _, _, v, r, ..] = f[..] {
             learned.push((episode, v));
             random.push((episode, r));
         }
@@ -479,7 +607,11 @@ fn plot_validation(dir: &Path) -> Result<()> {
         "ASV weighted idleness at the last frame",
         &[
             ("ddqn, greedy policy".to_owned(), learned),
-            ("random fleet".to_owned(), random),
+            ("random fleet".to_owned(), random.clone()),
+            (
+                "greedy planner".to_owned(),
+                greedy.map_or_else(Vec::new, |g| random.iter().map(|&(e, _)| (e, g)).collect()),
+            ),
         ],
         false,
     )
@@ -527,6 +659,15 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
     params.estimator.estimator = hetpatrol_estimator::select::EstimatorChoice::parse(&a.estimator)
         .with_context(|| format!("--estimator {}", a.estimator))?;
     let loaded: LoadedMap = a.fleet.map(&params)?;
+    let lakes = Lakes {
+        kinds: parse_lakes(&a.lakes, Arc::clone(&loaded.map))?,
+        fixed: loaded.clone(),
+        shape: LakeShape {
+            rows: a.lake_rows,
+            cols: a.lake_cols,
+            ..LakeShape::default()
+        },
+    };
     let disk = Disk::new(params.coordinator.influence_radius)?;
     let reward_scale = 1.0 / disk.len().max(1) as f64;
 
@@ -557,32 +698,41 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
         );
         state = s;
     } else {
+        if let Some(init) = &a.init {
+            let start = QNet::load(init)?;
+            learner.online.with_net(|n| n.vs.copy(&start.vs))?;
+            info!("starting from {}", init.display());
+        }
         learner.sync_target()?;
     }
 
     let explorer = Arc::new(Explorer::new(Arc::clone(&learner.online)));
-    let (mut bus, _) = HeadlessBus::with_values(
-        loaded.clone(),
+    let exploring = || Some(Arc::clone(&explorer) as Arc<dyn ActionValues>);
+    // The fixed map's fleet lives through the run; a random lake gets a fleet per episode.
+    let mut fixed_bus = lakes
+        .kinds
+        .iter()
+        .find(|k| matches!(k, LakeKind::Fixed(_)))
+        .map(|k| lakes.bus(k, &params, PLANNER_SEED0, exploring()))
+        .transpose()?;
+    let mut validation = lakes.validation(
         &params,
-        PLANNER_SEED0,
-        estimator_of(&params)?,
-        Some(Arc::clone(&explorer) as Arc<dyn ActionValues>),
-    )?;
-    let (mut greedy_bus, _) = HeadlessBus::with_values(
-        loaded.clone(),
-        &params,
-        VALIDATION_SEED0,
-        estimator_of(&params)?,
+        a.val_episodes,
         Some(Arc::clone(&learner.online) as Arc<dyn ActionValues>),
     )?;
-    if state.random_validation.is_none() {
-        let mut rp = params.clone();
-        rp.asv.planner = AsvPlanner::Random;
-        let (mut random_bus, _) =
-            HeadlessBus::with_estimator(loaded.clone(), &rp, VALIDATION_SEED0, estimator_of(&rp)?)?;
-        let r = validate(&mut random_bus, a.val_episodes, a.frames)?;
-        info!("random fleet on the validation seeds: ASV weighted idleness {r:.4}");
-        state.random_validation = Some(r);
+    for (planner, score) in [
+        (AsvPlanner::Random, &mut state.random_validation),
+        (AsvPlanner::Greedy, &mut state.greedy_validation),
+    ] {
+        if score.is_none() {
+            let mut p = params.clone();
+            p.asv.planner = planner;
+            let (v, by_kind) = lakes
+                .validation(&p, a.val_episodes, None)?
+                .score(a.frames)?;
+            info!("{planner:?} fleet on the validation seeds: ASV weighted idleness {v:.4} {by_kind:?}");
+            *score = Some(v);
+        }
     }
 
     let mut memory = Memory::new(a.memory, a.alpha);
@@ -592,7 +742,30 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
         .open(a.out.join("validation.csv"))
         .context("validation.csv")?;
     if state.episodes == 0 {
-        writeln!(csv, "episode,gradient_steps,epsilon,loss,validation,random")?;
+        let per_kind: String = lakes
+            .kinds
+            .iter()
+            .map(|k| format!(",validation_{}", kind_name(k)))
+            .collect();
+        writeln!(
+            csv,
+            "episode,gradient_steps,epsilon,loss,validation,random{per_kind}"
+        )?;
+    }
+    if a.init.is_some() && state.episodes == 0 {
+        // The starting weights are the first candidate: a run that never beats them keeps them.
+        let (v, by_kind) = validation.score(a.frames)?;
+        writeln!(
+            csv,
+            "0,0,{:.4},NaN,{v:.6},{:.6}{}",
+            a.epsilon.0,
+            state.random_validation.unwrap_or(f64::NAN),
+            columns(&by_kind)
+        )?;
+        info!("the starting weights on the validation seeds: {v:.4} {by_kind:?}");
+        state.best_validation = Some(v);
+        state.best_episode = Some(0);
+        save_checkpoint(&a.out, "best", &learner)?;
     }
     let bar = ProgressBar::new(a.episodes as u64);
     bar.set_style(
@@ -603,7 +776,7 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
     let started = Instant::now();
     let seconds_before = state.seconds;
     let decay = (a.epsilon_fraction * a.episodes as f64).max(1.0);
-    let asvs = bus.planners().len();
+    let asvs = params.world.asv_starts.len();
     let mut loss_sum = 0.0;
     let mut loss_n = 0usize;
     let mut since_train = 0usize;
@@ -619,7 +792,17 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
         let beta = 0.4 + 0.6 * (state.episodes as f64 / a.episodes as f64);
         let seed = PLANNER_SEED0 + state.episodes as u64;
         explorer.set(epsilon, seed);
-        bus.reset(seed);
+        let mut own_bus;
+        let bus = match (lakes.kind(state.episodes), fixed_bus.as_mut()) {
+            (LakeKind::Fixed(_), Some(b)) => {
+                b.reset(seed);
+                b
+            }
+            (kind, _) => {
+                own_bus = lakes.bus(kind, &params, seed, exploring())?;
+                &mut own_bus
+            }
+        };
         let mut open: Vec<Option<Open>> = (0..asvs).map(|_| None).collect();
         let mut seen: Vec<Option<Stamp>> = vec![None; asvs];
         for _ in 0..a.frames {
@@ -678,7 +861,7 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
         state.episodes += 1;
         bar.inc(1);
         if state.episodes % a.val_every == 0 || state.episodes == a.episodes {
-            let v = validate(&mut greedy_bus, a.val_episodes, a.frames)?;
+            let (v, by_kind) = validation.score(a.frames)?;
             let loss = if loss_n > 0 {
                 loss_sum / loss_n as f64
             } else {
@@ -687,10 +870,11 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
             (loss_sum, loss_n) = (0.0, 0);
             writeln!(
                 csv,
-                "{},{},{epsilon:.4},{loss:.6},{v:.6},{:.6}",
+                "{},{},{epsilon:.4},{loss:.6},{v:.6},{:.6}{}",
                 state.episodes,
                 state.gradient_steps,
-                state.random_validation.unwrap_or(f64::NAN)
+                state.random_validation.unwrap_or(f64::NAN),
+                columns(&by_kind)
             )?;
             csv.flush()?;
             bar.set_message(format!(
@@ -716,7 +900,20 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
             "dueling Q-network over two 32x32 egocentric windows of 5 layers (nodes/asv/src/ddqn)",
         parameters: learner.online.with_net(|n| n.parameters()),
         algorithm: "double DQN, prioritised replay, hard target updates, epsilon-greedy",
-        lake: loaded.description.clone(),
+        lake: if lakes.kinds.iter().any(|k| matches!(k, LakeKind::Random)) {
+            format!(
+                "{} in turn: {} (random lakes {}-{} rows x {}-{} columns, a new one per episode)",
+                a.lakes,
+                loaded.description,
+                a.lake_rows.0,
+                a.lake_rows.1,
+                a.lake_cols.0,
+                a.lake_cols.1
+            )
+        } else {
+            loaded.description.clone()
+        },
+        init: a.init.as_ref().map(|p| p.display().to_string()),
         fleet: format!(
             "{} ASVs + {} drones",
             asvs,
@@ -742,11 +939,11 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
             "{VALIDATION_SEED0}..{}",
             VALIDATION_SEED0 + a.val_episodes as u64
         ),
-        validation:
-            "mean ASV weighted idleness sum(w_A*GT)/|water| at the last frame, greedy policy",
+        validation: "mean ASV weighted idleness sum(w_A*GT)/|water| at the last frame, greedy policy, over the validation seeds of every lake kind",
         best_validation: state.best_validation,
         best_episode: state.best_episode,
         random_validation: state.random_validation,
+        greedy_validation: state.greedy_validation,
         seconds: state.seconds,
         machine: format!(
             "{} CPU threads, libtorch threads {}",
@@ -910,6 +1107,48 @@ mod tests {
         }
         // The shipped loader reads what the trainer wrote.
         NetworkValues::load(&out.join("best.safetensors")).unwrap();
+    }
+
+    /// `--lakes embedded,random`: episodes alternate, the fixed map keeps one fleet for all
+    /// its validation seeds, and every random validation episode has a lake of its own.
+    #[test]
+    fn validation_covers_every_lake_kind() {
+        let fixed = hetpatrol_grid::MapSource::embedded().load().unwrap();
+        let mut params = FleetParams::defaults().unwrap();
+        params.asv.planner = AsvPlanner::Random;
+        let lakes = Lakes {
+            kinds: parse_lakes("embedded,random", Arc::clone(&fixed.map)).unwrap(),
+            fixed: fixed.clone(),
+            shape: LakeShape::default(),
+        };
+        assert!(matches!(lakes.kind(0), LakeKind::Fixed(_)));
+        assert!(matches!(lakes.kind(1), LakeKind::Random));
+        assert!(matches!(lakes.kind(2), LakeKind::Fixed(_)));
+        let v = lakes.validation(&params, 3, None).unwrap();
+        let kinds: Vec<&str> = v.episodes.iter().map(|e| e.0).collect();
+        assert_eq!(
+            kinds,
+            ["embedded"; 3]
+                .into_iter()
+                .chain(["random"; 3])
+                .collect::<Vec<_>>()
+        );
+        assert_eq!(
+            v.buses.len(),
+            4,
+            "one fleet for the fixed map, one per random lake"
+        );
+        assert!(v.episodes[..3].iter().all(|e| e.1 == 0));
+        let maps: Vec<&hetpatrol_grid::GridMap> =
+            v.buses.iter().map(|b| b.world().map().as_ref()).collect();
+        assert_eq!(maps[0], fixed.map.as_ref());
+        for (i, m) in maps.iter().enumerate().skip(1) {
+            assert_ne!(*m, fixed.map.as_ref(), "random lake {i} is the fixed map");
+            assert!(
+                maps[i + 1..].iter().all(|o| o != m),
+                "random lake {i} repeats"
+            );
+        }
     }
 
     #[test]

@@ -121,7 +121,7 @@ pub struct TrainArgs {
 }
 
 /// `MIN-MAX` with 16 ≤ MIN ≤ MAX (the backbone's smallest side).
-fn parse_range(s: &str) -> Result<(usize, usize), String> {
+pub(crate) fn parse_range(s: &str) -> Result<(usize, usize), String> {
     let (a, b) = s
         .split_once('-')
         .ok_or_else(|| format!("`{s}`: expected MIN-MAX, e.g. 32-72"))?;
@@ -298,6 +298,17 @@ fn episode_frames(
         }
     }
     Ok(out)
+}
+
+/// The lake and parameters of episode `seed` for `kind`, a random lake at a size of its own.
+pub(crate) fn lake_of_episode(
+    kind: &LakeKind,
+    params: &FleetParams,
+    seed: u64,
+    shape: &LakeShape,
+) -> (Arc<GridMap>, FleetParams) {
+    let size = random_lake_size(stream_seed(seed, "lake-size", 0), shape);
+    episode_lake(kind, params, seed, size)
 }
 
 /// The lake and parameters of episode `seed` for `kind` on a grid of `size` (random lakes).

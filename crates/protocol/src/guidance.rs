@@ -24,6 +24,8 @@ pub struct RewardModel {
     pub forgetting_factor: f64,
     /// λ of eq. 4.
     pub min_information_importance: f64,
+    /// Drone-only events do not age the total idleness, so a photo's own event costs nothing.
+    pub update_only_with_asv: bool,
 }
 
 impl Default for RewardModel {
@@ -33,6 +35,7 @@ impl Default for RewardModel {
             influence_side: 9,
             forgetting_factor: 0.01,
             min_information_importance: 1.0,
+            update_only_with_asv: false,
         }
     }
 }

@@ -129,6 +129,7 @@ impl CoordinatorParams {
             influence_side: self.influence_side,
             forgetting_factor: self.forgetting_factor,
             min_information_importance: self.min_information_importance,
+            update_only_with_asv: self.update_only_with_asv,
         }
     }
 

@@ -72,7 +72,8 @@ pub struct DroneParams {
     /// estimate-weighted total idleness per second of flight).
     pub planner: DronePlanner,
     /// The `idleness` planner takes off a photo's worth what its own event ages the lake
-    /// (τ on every cell of the total idleness).
+    /// (τ on every cell of the total idleness; nothing under the coordinator's
+    /// `update_only_with_asv`, where a drone-only event ages nothing).
     pub event_cost: bool,
     /// How the drone is reached: `sim`, `ros` or `mavros`.
     pub bridge: Bridge,

@@ -337,7 +337,8 @@ impl DroneNode {
             importance,
             lambda: self.cfg.rewards.min_information_importance,
             side: self.cfg.side,
-            tau: if self.event_cost {
+            // Where drone-only events do not age the lake, a photo's event costs nothing.
+            tau: if self.event_cost && !self.cfg.rewards.update_only_with_asv {
                 self.cfg.rewards.forgetting_factor
             } else {
                 0.0
