@@ -47,9 +47,8 @@ pub struct ReplayArgs {
     #[command(flatten)]
     pub fleet: crate::record::FleetArgs,
     /// Playing speed of a recording without lockstep: recorded seconds per wall second. Only 1
-    /// is faithful: faster, the delivery jitter is squeezed with the recording, and the nodes
-    /// refuse messages stamped ahead of their replayed clock (the closing data count shows
-    /// what the estimator left out).
+    /// is faithful: faster, the replayed clock falls behind what the nodes are sent, and the
+    /// metrics end early (the closing data count shows what the estimator left out).
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
     /// PNG of the replay's end.

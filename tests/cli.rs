@@ -527,9 +527,9 @@ fn a_recorded_launch_replays_to_its_final_metrics() {
 }
 
 /// A free-running launch recorded and replayed at its recorded pace: the replayed estimator
-/// admits every water sample and snapshot the recording holds (domains 215 and 216). At 20×
-/// real time the nodes' 5 s free-running horizon is a quarter of a second of delivery delay
-/// between a report and the clock that covers it, which a loaded machine keeps to.
+/// admits every water sample and snapshot the recording holds (domains 215 and 216). At 100×
+/// real time a report often reaches the estimator before the clock that covers it, more than
+/// the 5 s horizon ahead: it must wait for that clock, not be refused.
 #[test]
 fn a_free_running_recording_replays_with_all_its_data() {
     let dir = tmp_dir("replay-free");
@@ -541,9 +541,9 @@ fn a_free_running_recording_replays_with_all_its_data() {
         "215",
         "--quiet",
         "--rtf",
-        "20",
+        "100",
         "--duration",
-        "10m",
+        "20m",
     ];
     args.extend(free);
     let (bag, png, csv) = (p("run.mcap"), p("live.png"), p("live.csv"));
@@ -569,9 +569,9 @@ fn a_free_running_recording_replays_with_all_its_data() {
     let [recorded, admitted] = numbers[..] else {
         panic!("{line}");
     };
-    // 10 sim minutes: about five moves of 102 s for each of 4 ASVs, a sample each, and the
+    // 20 sim minutes: about ten moves of 102 s for each of 4 ASVs, a sample each, and the
     // drone's photos.
-    assert!(recorded >= 10, "{line}");
+    assert!(recorded >= 20, "{line}");
     assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
 }
 

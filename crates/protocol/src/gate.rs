@@ -6,6 +6,11 @@
 //! and refuses those further ahead than any action can take. Until the first time reference
 //! comes there is nothing to compare with, so reports wait (a bounded number), and are let
 //! through in order once it does. [`PoseGate`] is the planners' use of it.
+//!
+//! Free running, a report can also reach a node before the `/clock` that covers it: the
+//! clock travels on a topic of its own, and at 100× real time the 5 s horizon is 50 ms of
+//! delivery skew. A gate made [`TimeGate::waiting`] holds such a report, up to `wait_s` beyond
+//! the horizon, until the clock catches up, instead of refusing good data.
 use crate::{Reject, RejectKind, Stamp, VehiclePose, MAX_EARLY};
 
 /// Checks that `stamp` is at most `horizon_s` ahead of `newest`, the newest time the node
@@ -33,6 +38,7 @@ pub fn check_ahead(stamp: Stamp, newest: Stamp, horizon_s: f64) -> Result<(), Re
 #[derive(Clone, Debug)]
 pub struct TimeGate<T> {
     horizon_s: f64,
+    wait_s: f64,
     now: Option<Stamp>,
     held: Vec<T>,
 }
@@ -40,8 +46,15 @@ pub struct TimeGate<T> {
 impl<T> TimeGate<T> {
     /// A gate that lets stamps at most `horizon_s` ahead of the newest known time through.
     pub fn new(horizon_s: f64) -> TimeGate<T> {
+        TimeGate::waiting(horizon_s, 0.0)
+    }
+
+    /// A gate that also holds stamps up to `wait_s` beyond the horizon until the time
+    /// catches up with them (free running), refusing only those further ahead.
+    pub fn waiting(horizon_s: f64, wait_s: f64) -> TimeGate<T> {
         TimeGate {
             horizon_s,
+            wait_s: wait_s.max(0.0),
             now: None,
             held: Vec::new(),
         }
@@ -63,7 +76,8 @@ impl<T> TimeGate<T> {
         self.now = Some(self.now.map_or(now, |n| n.max(now)));
     }
 
-    /// What was held, in arrival order, once a time is known (nothing before).
+    /// What was held, in arrival order, once a time is known (nothing before). A report
+    /// still ahead of the time goes back through [`TimeGate::ready`] and is held again.
     pub fn take_held(&mut self) -> Vec<T> {
         if self.now.is_some() {
             std::mem::take(&mut self.held)
@@ -79,15 +93,19 @@ impl<T> TimeGate<T> {
     }
 
     /// Whether a report stamped `stamp` can be taken in now: `Ok(false)` while no time is
-    /// known (hold it), `Ok(true)` within the horizon.
+    /// known, or while it is ahead by less than the horizon and the wait (hold it), `Ok(true)`
+    /// within the horizon.
     ///
     /// # Errors
-    /// [`RejectKind::Future`] beyond the horizon.
+    /// [`RejectKind::Future`] beyond the horizon and the wait.
     pub fn ready(&self, stamp: Stamp) -> Result<bool, Reject> {
-        match self.now {
-            Some(now) => check_ahead(stamp, now, self.horizon_s).map(|()| true),
-            None => Ok(false),
+        let Some(now) = self.now else {
+            return Ok(false);
+        };
+        if check_ahead(stamp, now, self.horizon_s).is_ok() {
+            return Ok(true);
         }
+        check_ahead(stamp, now, self.horizon_s + self.wait_s).map(|()| false)
     }
 
     /// Holds `report` until a time is known.
@@ -154,6 +172,39 @@ mod tests {
             position: Enu { x: 0.0, y: 0.0 },
             yaw: 0.0,
         }
+    }
+
+    /// Horizon 5 s, wait 60 s, time 100 s: 104 s is taken in, 110 s waits until the time
+    /// reaches 105 s, 170 s is refused (beyond 100 + 5 + 60).
+    #[test]
+    fn a_waiting_gate_holds_reports_until_the_time_catches_up() {
+        let at = Stamp::from_secs_f64;
+        let mut g: TimeGate<f64> = TimeGate::waiting(5.0, 60.0);
+        g.advance(at(100.0));
+        assert_eq!(g.ready(at(104.0)), Ok(true));
+        assert_eq!(g.ready(at(110.0)), Ok(false));
+        assert_eq!(
+            g.ready(at(170.0)).map_err(|r| r.kind),
+            Err(RejectKind::Future)
+        );
+        g.hold(110.0).unwrap();
+        g.advance(at(104.0));
+        let again = g.take_held();
+        assert_eq!(again, vec![110.0]);
+        assert_eq!(
+            g.ready(at(110.0)),
+            Ok(false),
+            "still ahead at 104 s: held again"
+        );
+        g.advance(at(105.0));
+        assert_eq!(g.ready(at(110.0)), Ok(true));
+        // Without a wait, the same report is refused at once.
+        let mut strict: TimeGate<f64> = TimeGate::new(5.0);
+        strict.advance(at(100.0));
+        assert_eq!(
+            strict.ready(at(110.0)).map_err(|r| r.kind),
+            Err(RejectKind::Future)
+        );
     }
 
     #[test]

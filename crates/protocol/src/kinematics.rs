@@ -16,6 +16,11 @@ pub const MIN_FLIGHT_CELLS: f64 = 1.0;
 /// How far a free-running node lets a stamp be ahead of its own clock, seconds.
 pub const FREE_RUNNING_HORIZON_S: f64 = 5.0;
 
+/// How much further ahead a free-running estimator or coordinator holds a report, seconds,
+/// waiting for the `/clock` that covers it (which travels on a topic of its own), before it
+/// refuses it: at 100× real time, 0.6 s of delivery skew.
+pub const FREE_RUNNING_WAIT_S: f64 = 60.0;
+
 /// Vehicle speeds and the grid they move on.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Kinematics {

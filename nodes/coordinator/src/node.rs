@@ -205,7 +205,11 @@ impl CoordinatorNode {
             held: None,
             truth: None,
             events: 0,
-            gate: TimeGate::new(cfg.horizon_s),
+            gate: if cfg.lockstep {
+                TimeGate::new(cfg.horizon_s)
+            } else {
+                TimeGate::waiting(cfg.horizon_s, hetpatrol_protocol::FREE_RUNNING_WAIT_S)
+            },
             start: None,
             last_time: None,
             last_publish: None,

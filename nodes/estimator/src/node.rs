@@ -121,7 +121,11 @@ impl EstimatorNode {
             obs,
             estimator,
             intake: Intake::new(),
-            gate: TimeGate::new(cfg.horizon_s),
+            gate: if cfg.lockstep {
+                TimeGate::new(cfg.horizon_s)
+            } else {
+                TimeGate::waiting(cfg.horizon_s, hetpatrol_protocol::FREE_RUNNING_WAIT_S)
+            },
             last_estimate: None,
             dirty: true,
             errors: 0,
@@ -350,6 +354,10 @@ mod tests {
     use hetpatrol_protocol::RejectKind;
 
     fn node(lockstep: bool, camera: NoiseFilter) -> EstimatorNode {
+        node_with_horizon(lockstep, camera, 1000.0)
+    }
+
+    fn node_with_horizon(lockstep: bool, camera: NoiseFilter, horizon_s: f64) -> EstimatorNode {
         let map = Arc::new(GridMap::from_text("1 1 1 1\n1 1 0 1\n1 1 1 1\n1 1 1 1\n").unwrap());
         let obs = EstimatorParams {
             influence_side: 3,
@@ -366,7 +374,7 @@ mod tests {
             EstimatorConfig {
                 lockstep,
                 period_s: 1.0,
-                horizon_s: 1000.0,
+                horizon_s,
             },
         )
     }
@@ -461,6 +469,42 @@ mod tests {
                 Some(r) => assert_eq!(&e, r),
             }
         }
+    }
+
+    /// Free running, a sample that comes before the clock that covers it (7 s ahead of a 5 s
+    /// horizon) waits for the clock and is then taken in; one beyond the horizon and the
+    /// wait is refused.
+    #[test]
+    fn a_sample_ahead_of_the_clock_waits_for_it() {
+        let mut n = node_with_horizon(false, NoiseFilter::NoNoise, 5.0);
+        let mut out = Vec::new();
+        let at = Stamp::from_secs_f64;
+        n.handle(EstimatorInput::Time(at(100.0)), &mut out);
+        out.clear();
+        n.handle(
+            EstimatorInput::Sample(&sample(0, 0, 107.0, 0, 0, 0.5)),
+            &mut out,
+        );
+        assert!(out.is_empty(), "{out:?}");
+        assert_eq!(n.intake().admitted(AgentId::asv(0)), 0, "held");
+        n.handle(EstimatorInput::Time(at(101.0)), &mut out);
+        assert_eq!(n.intake().admitted(AgentId::asv(0)), 0, "still 6 s ahead");
+        n.handle(EstimatorInput::Time(at(102.0)), &mut out);
+        assert_eq!(n.intake().admitted(AgentId::asv(0)), 1, "taken in");
+        assert!(
+            !out.iter()
+                .any(|o| matches!(o, EstimatorOutput::Rejected(_))),
+            "{out:?}"
+        );
+        let far = 102.0 + 5.0 + hetpatrol_protocol::FREE_RUNNING_WAIT_S + 1.0;
+        n.handle(
+            EstimatorInput::Sample(&sample(0, 1, far, 0, 1, 0.5)),
+            &mut out,
+        );
+        assert!(
+            matches!(out.last(), Some(EstimatorOutput::Rejected(r)) if r.kind == RejectKind::Future),
+            "{out:?}"
+        );
     }
 
     #[test]
