@@ -437,16 +437,27 @@ enum Due {
     Stamped(Stamp),
 }
 
-fn due(m: &Played) -> Option<Due> {
-    use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, GoalClaim, WaterSample};
-    use hetpatrol_msgs::tf2_msgs::TFMessage;
+/// A vehicle's data message (a water sample or a snapshot): its agent and sequence.
+fn data_of(m: &Played) -> Option<(String, u32)> {
+    use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, WaterSample};
     let name = m.topic.as_str();
     if name.ends_with(topics::WATER_SAMPLE.name) {
         let s: WaterSample = wire::decode(&m.cdr).ok()?;
-        Some(Due::Data(s.agent_id, s.sequence))
+        Some((s.agent_id, s.sequence))
     } else if name.ends_with(topics::SNAPSHOT.name) {
         let s: DroneSnapshot = wire::decode(&m.cdr).ok()?;
-        Some(Due::Data(s.agent_id, s.sequence))
+        Some((s.agent_id, s.sequence))
+    } else {
+        None
+    }
+}
+
+fn due(m: &Played) -> Option<Due> {
+    use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
+    use hetpatrol_msgs::tf2_msgs::TFMessage;
+    let name = m.topic.as_str();
+    if let Some((agent, seq)) = data_of(m) {
+        Some(Due::Data(agent, seq))
     } else if name == topics::TF.name {
         let tf: TFMessage = wire::decode(&m.cdr).ok()?;
         tf.transforms
@@ -478,10 +489,8 @@ pub struct DataAccount {
 /// data out says so, since its estimate then is not the mission's.
 pub fn account(messages: &[Played], estimator: &EstimatorNode) -> Vec<DataAccount> {
     let mut recorded: BTreeMap<String, std::collections::BTreeSet<u32>> = BTreeMap::new();
-    for m in messages {
-        if let Some(Due::Data(agent, seq)) = due(m) {
-            recorded.entry(agent).or_default().insert(seq);
-        }
+    for (agent, seq) in messages.iter().filter_map(data_of) {
+        recorded.entry(agent).or_default().insert(seq);
     }
     recorded
         .into_iter()

@@ -26,7 +26,7 @@ use std::collections::VecDeque;
 
 use std::sync::Arc;
 
-use hetpatrol_asv::{ActionValues, AsvConfig, AsvInput, AsvNode, AsvOutput, AsvParams, AsvPlanner};
+use hetpatrol_asv::{ActionValues, AsvConfig, AsvInput, AsvNode, AsvOutput};
 use hetpatrol_coordinator::{
     CoordinatorConfig, CoordinatorInput, CoordinatorNode, CoordinatorOutput, FleetMetrics,
     IdlenessRates, MetricsReport,
@@ -146,10 +146,7 @@ impl HeadlessBus {
         seed: u64,
         estimator: Box<dyn Estimator>,
     ) -> Result<(HeadlessBus, Vec<String>), BusError> {
-        let values = match params.asv.planner {
-            AsvPlanner::Ddqn => Some(ddqn_values(&params.asv)?),
-            _ => None,
-        };
+        let values = hetpatrol_asv::ddqn_values(&params.asv).map_err(BusError::Planner)?;
         HeadlessBus::with_values(loaded, params, seed, estimator, values)
     }
 
@@ -597,27 +594,5 @@ impl HeadlessBus {
             self.estimator.observations().visited(),
             self.world.truth(),
         )
-    }
-}
-
-/// The `ddqn` planners' network, from the weights file `params` name.
-///
-/// # Errors
-/// The file is missing or does not fit, or this build has no libtorch.
-pub fn ddqn_values(params: &AsvParams) -> Result<Arc<dyn ActionValues>, BusError> {
-    #[cfg(feature = "vae")]
-    {
-        let v = hetpatrol_asv::ddqn::network::NetworkValues::load(std::path::Path::new(
-            &params.ddqn_weights,
-        ))
-        .map_err(|e| BusError::Planner(e.to_string()))?;
-        Ok(Arc::new(v))
-    }
-    #[cfg(not(feature = "vae"))]
-    {
-        Err(BusError::Planner(format!(
-            "{}: this build has no libtorch (build with the `vae` feature)",
-            params.ddqn_weights
-        )))
     }
 }

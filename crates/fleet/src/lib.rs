@@ -32,6 +32,6 @@ mod params;
 mod scenario;
 pub mod simulate;
 
-pub use bus::{ddqn_values, BusError, HeadlessBus};
+pub use bus::{BusError, HeadlessBus};
 pub use params::{FleetParams, ParamsError, NODES};
 pub use scenario::ScenarioArgs;

@@ -585,13 +585,10 @@ fn save_checkpoint(dir: &Path, name: &str, l: &Learner) -> Result<()> {
     Ok(())
 }
 
-/// `validation.png` from `validation.csv`: the learned fleet's score against the random one's.
-fn plot_validation(dir: &Path) -> Result<()> {
+/// `validation.png` from `validation.csv`: the learned fleet's score against the random
+/// one's, with the greedy planner's as a level line.
+fn plot_validation(dir: &Path, greedy: Option<f64>) -> Result<()> {
     let text = std::fs::read_to_string(dir.join("validation.csv")).context("validation.csv")?;
-    let greedy: Option<f64> = std::fs::read_to_string(dir.join("state.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<State>(&t).ok())
-        .and_then(|s| s.greedy_validation);
     let (mut learned, mut random) = (Vec::new(), Vec::new());
     for line in text.lines().skip(1) {
         let f: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
@@ -889,7 +886,7 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
             state.seconds = seconds_before + started.elapsed().as_secs_f64();
             save_checkpoint(&a.out, "last", &learner)?;
             write_json(&a.out.join("state.json"), &state)?;
-            plot_validation(&a.out)?;
+            plot_validation(&a.out, state.greedy_validation)?;
         }
     }
     bar.finish();
@@ -953,7 +950,7 @@ pub fn run(a: TrainPlannerArgs) -> Result<Outcome> {
         command: std::env::args().collect::<Vec<_>>().join(" "),
     };
     write_json(&a.out.join("card.json"), &card)?;
-    plot_validation(&a.out)?;
+    plot_validation(&a.out, state.greedy_validation)?;
     info!(
         "done: {} episodes, best validation {:?} (random {:?})",
         state.episodes, state.best_validation, state.random_validation

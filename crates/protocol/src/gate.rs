@@ -11,7 +11,7 @@
 //! clock travels on a topic of its own, and at 100× real time the 5 s horizon is 50 ms of
 //! delivery skew. A gate made [`TimeGate::waiting`] holds such a report, up to `wait_s` beyond
 //! the horizon, until the clock catches up, instead of refusing good data.
-use crate::{Reject, RejectKind, Stamp, VehiclePose, MAX_EARLY};
+use crate::{Reject, RejectKind, Stamp, VehiclePose, FREE_RUNNING_WAIT_S, MAX_EARLY};
 
 /// Checks that `stamp` is at most `horizon_s` ahead of `newest`, the newest time the node
 /// knows.
@@ -47,6 +47,14 @@ impl<T> TimeGate<T> {
     /// A gate that lets stamps at most `horizon_s` ahead of the newest known time through.
     pub fn new(horizon_s: f64) -> TimeGate<T> {
         TimeGate::waiting(horizon_s, 0.0)
+    }
+
+    /// The gate of a node that keeps the fleet's data (the estimator, the coordinator):
+    /// strict in lockstep, where nothing can come before its state's tick; free running, it
+    /// waits [`FREE_RUNNING_WAIT_S`] for the clock.
+    pub fn for_data(horizon_s: f64, lockstep: bool) -> TimeGate<T> {
+        let wait_s = if lockstep { 0.0 } else { FREE_RUNNING_WAIT_S };
+        TimeGate::waiting(horizon_s, wait_s)
     }
 
     /// A gate that also holds stamps up to `wait_s` beyond the horizon until the time
@@ -102,7 +110,7 @@ impl<T> TimeGate<T> {
         let Some(now) = self.now else {
             return Ok(false);
         };
-        if check_ahead(stamp, now, self.horizon_s).is_ok() {
+        if stamp.secs_since(now) <= self.horizon_s {
             return Ok(true);
         }
         check_ahead(stamp, now, self.horizon_s + self.wait_s).map(|()| false)

@@ -157,6 +157,30 @@ impl PathPlanner for GuidedPlanner {
 /// Where the shipped `ddqn` weights are, relative to the project root.
 pub const DEFAULT_DDQN_WEIGHTS: &str = "models/ddqn.safetensors";
 
+/// The network of the `ddqn` planner `params` select, read from its weights file (`None` for
+/// any other planner): the one loader of the node shell and the headless fleet.
+///
+/// # Errors
+/// The file is missing or does not fit, or this build has no `ddqn` feature (libtorch).
+pub fn ddqn_values(params: &AsvParams) -> Result<Option<Arc<dyn ActionValues>>, String> {
+    if params.planner != AsvPlanner::Ddqn {
+        return Ok(None);
+    }
+    #[cfg(feature = "ddqn")]
+    {
+        ddqn::network::NetworkValues::load(std::path::Path::new(&params.ddqn_weights))
+            .map(|v| Some(Arc::new(v) as Arc<dyn ActionValues>))
+            .map_err(|e| e.to_string())
+    }
+    #[cfg(not(feature = "ddqn"))]
+    {
+        Err(format!(
+            "planner ddqn ({}) needs libtorch: this build has no `ddqn` feature",
+            params.ddqn_weights
+        ))
+    }
+}
+
 /// `asv` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

@@ -32,7 +32,7 @@ use hetpatrol_shell::{
 };
 use hetpatrol_world::WorldParams;
 
-use crate::{AsvConfig, AsvInput, AsvNode, AsvOutput, AsvParams, AsvPlanner};
+use crate::{AsvConfig, AsvInput, AsvNode, AsvOutput, AsvParams};
 
 enum In {
     Tf(TFMessage),
@@ -57,25 +57,6 @@ pub fn agent_of(token: &str, kind: AgentKind) -> Result<AgentId, Error> {
                 kind.prefix()
             ))
         })
-}
-
-/// The learned planner's network from `weights`.
-fn ddqn_values(
-    weights: &str,
-    agent: AgentId,
-) -> Result<std::sync::Arc<dyn crate::ActionValues>, Error> {
-    #[cfg(feature = "ddqn")]
-    {
-        crate::ddqn::network::NetworkValues::load(std::path::Path::new(weights))
-            .map(|v| std::sync::Arc::new(v) as std::sync::Arc<dyn crate::ActionValues>)
-            .map_err(|e| Error::Setup(format!("{agent}: {e}")))
-    }
-    #[cfg(not(feature = "ddqn"))]
-    {
-        Err(Error::Setup(format!(
-            "{agent}: planner ddqn ({weights}) needs libtorch: this build has no `ddqn` feature"
-        )))
-    }
 }
 
 /// Runs ASV node `k` (from its namespace) until shutdown.
@@ -106,10 +87,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let fleet: Vec<AgentId> = roster.agents().collect();
     let kin = world.kinematics();
     let horizon_s = kin.horizon_s(loaded.map.rows(), loaded.map.cols(), lockstep);
-    let values = match params.planner {
-        AsvPlanner::Ddqn => Some(ddqn_values(&params.ddqn_weights, agent)?),
-        _ => None,
-    };
+    let values = crate::ddqn_values(&params).map_err(|e| Error::Setup(format!("{agent}: {e}")))?;
     let mut core = AsvNode::new(
         loaded,
         roster,

@@ -205,11 +205,7 @@ impl CoordinatorNode {
             held: None,
             truth: None,
             events: 0,
-            gate: if cfg.lockstep {
-                TimeGate::new(cfg.horizon_s)
-            } else {
-                TimeGate::waiting(cfg.horizon_s, hetpatrol_protocol::FREE_RUNNING_WAIT_S)
-            },
+            gate: TimeGate::for_data(cfg.horizon_s, cfg.lockstep),
             start: None,
             last_time: None,
             last_publish: None,

@@ -121,11 +121,7 @@ impl EstimatorNode {
             obs,
             estimator,
             intake: Intake::new(),
-            gate: if cfg.lockstep {
-                TimeGate::new(cfg.horizon_s)
-            } else {
-                TimeGate::waiting(cfg.horizon_s, hetpatrol_protocol::FREE_RUNNING_WAIT_S)
-            },
+            gate: TimeGate::for_data(cfg.horizon_s, cfg.lockstep),
             last_estimate: None,
             dirty: true,
             errors: 0,
