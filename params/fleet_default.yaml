@@ -109,16 +109,18 @@ estimator:
     # Drones mark their whole square as visited, not only the centre cell.
     influence_drone_visited_map: false
     # auto: the shipped VAE-UNet for this fleet (<models_dir>/nodrone|nonoise|mean|fisheye
-    # .safetensors, by drone_starts and drone_camera noise) when built with the `vae` feature
+    # .safetensors, by drone_starts and drone_camera noise; nonoise_dynamic, the age-aware
+    # model, for nonoise when world_sim's ground truth drifts) when built with the `vae` feature
     # and the file exists, else miopic (with a warning); miopic | knn (the fallback without
     # libtorch) | gp | vae (the shipped model, an error if missing) | path/to/model.safetensors.
     estimator: auto
     # Where the shipped models are (relative to the current directory).
     models_dir: models
     # Cells whose last value is an exact measurement (an ASV sample cell, an unfiltered
-    # snapshot cell, a fish-eye's sharp centre) keep it in the published estimate; false:
-    # the estimator's output alone (better when the truth changes: kept values go stale).
-    keep_measured: true
+    # snapshot cell, a fish-eye's sharp centre) keep it in the published estimate: auto (on
+    # a lake whose ground truth does not change: kept values go stale on one that does) |
+    # true | false (the estimator's output alone).
+    keep_measured: auto
     # The VAE-UNet's estimate is the mean over symmetries of the grid, each one network pass:
     # none (one pass, the thesis's protocol) | flips (the 4 mirror images) | dihedral (the 8:
     # mirror images of the grid and of its transpose). Other estimators ignore it.

@@ -304,16 +304,32 @@ const KINDS: [&str; 5] = [
     "drone_camera",
 ];
 
+/// Joins `h` unless it is still running at `deadline`, when it is left behind. A node
+/// stuck inside RustDDS (seen once: an ASV creating a writer while the participant's
+/// discovery thread waited on a full channel to it) then fails its start instead of hanging
+/// the suite.
+fn join_by<T>(h: std::thread::JoinHandle<T>, deadline: Instant) -> Option<std::thread::Result<T>> {
+    while !h.is_finished() {
+        if Instant::now() >= deadline {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Some(h.join())
+}
+
 /// Starts every node of `plan` kind by kind in `order` (indices into [`KINDS`]), a pause
-/// between kinds; returns the world, estimator and coordinator as they ended, and what the
-/// fleet waited for when it did not finish within `limit`.
+/// between kinds; returns the world, estimator and coordinator as they ended (none if a
+/// node never returned), and what the fleet waited for when it did not finish within
+/// `limit`.
 fn try_in_order(
     plan: &LaunchPlan,
     order: &[usize],
     d: Discovery,
     limit: Duration,
-) -> (LiveRun, Option<String>) {
+) -> (Option<LiveRun>, Option<String>) {
     let mut waited = None;
+    let deadline = Instant::now() + limit + Duration::from_secs(30);
     let (run, stalled) = with_watchdog(limit, |shutdown| {
         let rejects = hetpatrol_shell::Rejects::default();
         let mut handles = Vec::new();
@@ -330,17 +346,27 @@ fn try_in_order(
         // The world ends first; then everyone else is told to stop.
         let w = handles.iter().position(|(n, _)| *n == "world_sim").unwrap();
         let (_, h) = handles.remove(w);
-        if let Ok(Ok(Finished::World(x))) = h.join() {
-            world = Some(x);
+        let mut stuck = Vec::new();
+        match join_by(h, deadline) {
+            Some(Ok(Ok(Finished::World(x)))) => world = Some(x),
+            None => stuck.push("world_sim"),
+            Some(_) => {}
         }
         shutdown.request();
         for (name, h) in handles {
-            match h.join().expect("node thread") {
-                Ok(Finished::Estimator(x)) => estimator = Some(x),
-                Ok(Finished::Coordinator(x)) => coordinator = Some(x),
-                Ok(_) => {}
-                Err(e) => panic!("{name}: {e}"),
+            match join_by(h, deadline).map(|r| r.expect("node thread")) {
+                Some(Ok(Finished::Estimator(x))) => estimator = Some(x),
+                Some(Ok(Finished::Coordinator(x))) => coordinator = Some(x),
+                Some(Ok(_)) => {}
+                Some(Err(e)) => panic!("{name}: {e}"),
+                None => stuck.push(name),
             }
+        }
+        if !stuck.is_empty() {
+            waited = Some(format!(
+                "start order {order:?}: {stuck:?} never returned (a thread stuck in DDS)"
+            ));
+            return None;
         }
         let world = world.expect("the world ran");
         if !world.done() {
@@ -353,15 +379,17 @@ fn try_in_order(
                 coordinator.as_ref().map(|c| c.waiting()),
             ));
         }
-        LiveRun {
+        Some(LiveRun {
             world: *world,
             estimator: *estimator.expect("the estimator ran"),
             coordinator: *coordinator.expect("the coordinator ran"),
             monitor: hetpatrol_monitor::MonitorNode::default(),
             rejects,
             seconds: 0.0,
-        }
+        })
     });
+    // A node that never returned is a stall whatever the watchdog saw.
+    let stalled = stalled || run.is_none();
     (run, waited.filter(|_| stalled))
 }
 
@@ -425,6 +453,7 @@ fn every_start_order_of_the_node_kinds_gives_the_same_run() {
                         (run, stalled) = try_in_order(plan, order, d, limit);
                         assert!(stalled.is_none(), "stalled twice: {stalled:?}");
                     }
+                    let run = run.expect("every node returned");
                     assert!(run.world.done(), "{order:?}: the world finished");
                     assert_eq!(run.world.world().events(), events, "{order:?}");
                     assert_eq!(run.world.world().asvs().to_vec(), want.0, "{order:?}: ASVs");

@@ -184,7 +184,7 @@ proptest! {
                 let values = std::sync::Arc::new(NetworkValues::new(QNet::new(
                     hetpatrol_estimator::vae::tch::Device::Cpu,
                 )));
-                let (estimator, _) = hetpatrol_estimator::select::build(&p.estimator, p.drones()).expect("estimator");
+                let (estimator, _) = hetpatrol_estimator::select::build(&p.estimator, p.model_fleet()).expect("estimator");
                 HeadlessBus::with_values(lake(), &p, seed, estimator, Some(values)).expect("fleet").0
             } else {
                 HeadlessBus::new(lake(), &p, seed).expect("fleet").0

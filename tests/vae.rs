@@ -3,7 +3,7 @@
 //! JSON, and bad weights or datasets are clear errors. CPU only, tiny models, a few steps.
 use std::sync::Arc;
 
-use hetpatrol_estimator::select::shipped_model_path;
+use hetpatrol_estimator::select::{shipped_model_path, ModelFleet};
 use hetpatrol_estimator::vae::VaeEstimator;
 use hetpatrol_estimator::{Estimator, EstimatorChoice};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
@@ -14,16 +14,23 @@ use crate::util::{hetpatrol, reference_map_path, root, stderr, stdout, tmp_dir};
 
 #[test]
 fn every_shipped_model_loads_and_estimates_in_unit_range() {
-    // Each model on its own fleet, on the embedded lake and on a 57×60 random lake.
+    // Each model on its own fleet, on the embedded lake and on a 57×60 random lake; the
+    // age-aware model on a drifting one.
     let fleets = [
-        ("nodrone", false, NoiseKind::NoNoise, false),
-        ("nonoise", true, NoiseKind::NoNoise, false),
-        ("fisheye", true, NoiseKind::FishEye, true),
-        ("mean", true, NoiseKind::Mean, false),
+        ("nodrone", false, NoiseKind::NoNoise, false, false),
+        ("nonoise", true, NoiseKind::NoNoise, false, false),
+        ("nonoise_dynamic", true, NoiseKind::NoNoise, false, true),
+        ("fisheye", true, NoiseKind::FishEye, true, false),
+        ("mean", true, NoiseKind::Mean, false, false),
     ];
     let lake = Arc::new(random_lake_sized(3, 57, 60, 0.3));
-    for (name, drones, noise, square) in fleets {
-        let path = shipped_model_path(&root().join("models"), drones.then_some(noise));
+    for (name, drones, noise, square, changing_lake) in fleets {
+        let fleet = ModelFleet {
+            drones: drones.then_some(noise),
+            changing_lake,
+            drifting_lake: changing_lake,
+        };
+        let path = shipped_model_path(&root().join("models"), fleet);
         assert!(path.ends_with(format!("{name}.safetensors")));
         let card = path.with_extension("json");
         let card: serde_json::Value =
@@ -39,6 +46,7 @@ fn every_shipped_model_loads_and_estimates_in_unit_range() {
             params.drone.noise = noise;
             params.estimator.estimator = EstimatorChoice::Miopic;
             params.estimator.influence_drone_visited_map = square;
+            params.world.ground_truth.dynamic = changing_lake;
             if !drones {
                 params = params.without_drones();
             }
@@ -60,6 +68,40 @@ fn every_shipped_model_loads_and_estimates_in_unit_range() {
                     assert_eq!(m, 0.0, "{name}: land is zero");
                 }
             }
+        }
+    }
+}
+
+#[test]
+fn a_drifting_lake_gets_the_age_aware_model_by_default() {
+    // `estimator: auto` (the default) on the default fleet: the static model on a static
+    // lake and where peaks only come and go, the age-aware one where the truth drifts; the
+    // measurements are kept over the estimate on a static lake only.
+    for (dynamic, peak_change, file, kept) in [
+        (false, 0, "nonoise.safetensors", true),
+        (true, 0, "nonoise_dynamic.safetensors", false),
+        (false, 300, "nonoise.safetensors", false),
+        (true, 300, "nonoise_dynamic.safetensors", false),
+    ] {
+        let mut params = FleetParams::defaults().expect("defaults");
+        params.estimator.models_dir = root().join("models").display().to_string();
+        params.world.ground_truth.dynamic = dynamic;
+        params.world.ground_truth.peak_change = peak_change;
+        let loaded = LoadedMap::from_map(
+            Arc::new(hetpatrol_grid::default_lake().clone()),
+            170.0,
+            "embedded lake",
+        )
+        .expect("map");
+        let (mut fleet, _) = HeadlessBus::new(loaded, &params, 10_000).expect("fleet");
+        let name = fleet.estimator().estimator_name().to_owned();
+        assert!(
+            name.contains(file),
+            "dynamic {dynamic}, peaks {peak_change}: {name}"
+        );
+        assert_eq!(name.ends_with("+measured"), kept, "{name}");
+        for _ in 0..5 {
+            fleet.step().expect("step");
         }
     }
 }
@@ -181,6 +223,48 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
             .contains("20-30 rows"),
         "{card}"
     );
+
+    // An age-aware model fine-tuned from the two-input one, on changing truths: the card
+    // and the weights say it takes freshness, and the estimator loads it as such.
+    let aged = tmp_dir("train-aged");
+    let g = aged.display().to_string();
+    let mut args: Vec<&str> = common[..common.len() - 1].to_vec();
+    args.extend([&g, "--epochs", "1", "--init", &ckpt, "--freshness"]);
+    args.extend(["--truths", "static,dynamic-peaks"]);
+    let r = hetpatrol(&args);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let card = read_json(&aged.join("card.json"));
+    assert_eq!(
+        card["inputs"],
+        serde_json::json!(["visited", "miopic", "freshness"])
+    );
+    assert_eq!(card["freshness_time_s"], 1800.0);
+    assert!(card["training"]["ground_truths"]
+        .as_str()
+        .expect("truths")
+        .starts_with("static,dynamic-peaks"));
+    let net = hetpatrol_estimator::vae::Network::load(
+        &aged.join("best.safetensors"),
+        hetpatrol_estimator::vae::tch::Device::Cpu,
+    )
+    .expect("load");
+    assert!(net.net.config().freshness);
+    assert_eq!(net.net.freshness_time_s(), Some(1800.0));
+    let r = hetpatrol(&[
+        "train",
+        "--out",
+        &g,
+        "--epochs",
+        "1",
+        "--truths",
+        "static,drifting",
+    ]);
+    assert!(
+        !r.status.success() && stderr(&r).contains("drifting"),
+        "{}",
+        stderr(&r)
+    );
+
     let r = hetpatrol(&[
         "train", "--init", &ckpt, "--resume", &ckpt, "--out", &t, "--epochs", "1",
     ]);

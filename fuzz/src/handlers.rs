@@ -268,6 +268,7 @@ pub fn miopic_estimator(map: Arc<GridMap>, roster: Roster, horizon_s: f64) -> Es
             lockstep: false,
             period_s: 1.0,
             horizon_s,
+            wait_s: hetpatrol_protocol::FREE_RUNNING_WAIT_S,
         },
     )
 }
@@ -429,13 +430,14 @@ pub fn coordinator(data: &[u8]) {
         influence_side: 3,
         ..CoordinatorParams::default()
     };
+    let lockstep = b.u8() & 1 == 0;
     let mut n = CoordinatorNode::new(
         map.clone(),
         Roster::simulated(2, 1),
         params.idleness(&map).expect("valid idleness parameters"),
         VisitedMask::new(&map, None),
         CoordinatorConfig {
-            lockstep: b.u8() & 1 == 0,
+            lockstep,
             lambda: 1.0,
             timeout_s: 5.0,
             rates: IdlenessRates {
@@ -445,6 +447,7 @@ pub fn coordinator(data: &[u8]) {
             },
             publish_period_s: 1.0,
             horizon_s: 1000.0,
+            wait_s: hetpatrol_protocol::data_wait_s(lockstep, 1.0),
             camera: NoiseKind::NoNoise,
             camera_side: 3,
         },

@@ -119,7 +119,7 @@ impl HeadlessBus {
         params: &FleetParams,
         seed: u64,
     ) -> Result<(HeadlessBus, Vec<String>), BusError> {
-        let (estimator, _fallback) = select::build(&params.estimator, params.drones())?;
+        let (estimator, _fallback) = select::build(&params.estimator, params.model_fleet())?;
         HeadlessBus::with_estimator(loaded, params, seed, estimator)
     }
 
@@ -220,6 +220,7 @@ impl HeadlessBus {
                 lockstep: true,
                 period_s: params.estimator.estimate_period_s,
                 horizon_s,
+                wait_s: 0.0,
             },
         );
         let square = params
@@ -243,6 +244,7 @@ impl HeadlessBus {
                 },
                 publish_period_s: params.coordinator.idleness_period_s,
                 horizon_s,
+                wait_s: 0.0,
                 camera: params.drone.noise,
                 camera_side: wp.influence_side,
             },

@@ -2,7 +2,7 @@
 use hetpatrol_asv::AsvParams;
 use hetpatrol_coordinator::CoordinatorParams;
 use hetpatrol_drone::DroneParams;
-use hetpatrol_estimator::EstimatorParams;
+use hetpatrol_estimator::{EstimatorParams, ModelFleet};
 use hetpatrol_grid::NoiseKind;
 use hetpatrol_params::{Invalid, ParamsFile};
 use hetpatrol_protocol::{Kinematics, Roster};
@@ -146,6 +146,16 @@ impl FleetParams {
         (!self.world.drone_starts.is_empty()).then_some(self.drone.noise)
     }
 
+    /// What the table of shipped models asks of this mission: its drones and whether its
+    /// lake changes.
+    pub fn model_fleet(&self) -> ModelFleet {
+        ModelFleet {
+            drones: self.drones(),
+            changing_lake: self.world.ground_truth.changes(),
+            drifting_lake: self.world.ground_truth.dynamic,
+        }
+    }
+
     /// The vehicle speeds and cell size.
     pub fn kinematics(&self) -> Kinematics {
         self.world.kinematics()
@@ -221,6 +231,29 @@ mod tests {
             let err = load(&[o]).expect_err(o);
             assert!(err.to_string().contains(name), "{o}: {err}");
         }
+    }
+
+    #[test]
+    fn keep_measured_is_auto_by_default_and_takes_booleans() {
+        use hetpatrol_estimator::KeepMeasuredChoice as K;
+        let p = FleetParams::defaults().expect("shipped params are valid");
+        assert_eq!(p.estimator.keep_measured, K::Auto);
+        assert!(!p.model_fleet().changing_lake);
+        for (v, want) in [
+            ("true", K::Always),
+            ("false", K::Never),
+            ("auto", K::Auto),
+            ("'false'", K::Never),
+        ] {
+            let p = load(&[&format!("estimator:keep_measured:={v}")]).expect(v);
+            assert_eq!(p.estimator.keep_measured, want, "{v}");
+        }
+        let err = load(&["estimator:keep_measured:=sometimes"]).expect_err("not a choice");
+        assert!(err.to_string().contains("sometimes"), "{err}");
+        let p = load(&["world_sim:ground_truth.peak_change:=300"]).expect("valid");
+        assert!(p.model_fleet().changing_lake && !p.model_fleet().drifting_lake);
+        let p = load(&["world_sim:ground_truth.dynamic:=true"]).expect("valid");
+        assert!(p.model_fleet().changing_lake && p.model_fleet().drifting_lake);
     }
 
     #[test]

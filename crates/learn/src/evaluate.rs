@@ -1,7 +1,8 @@
 //! `hetpatrol evaluate`: the thesis's estimator tests (chapter 4, SYSTEM.md §8–§9) and the
 //! VAE benchmarks.
 //!
-//! Each model runs on its own fleet: `nodrone` on ASV-only episodes, `nonoise`, `fisheye`
+//! Each model runs on its own fleet: `nodrone` on ASV-only episodes, `nonoise`,
+//! `nonoise_dynamic` (the age-aware model; each name scores its own model on every test), `fisheye`
 //! (drone-visited squares) and `mean` on 4 ASVs + 1 drone with their noise filter; the
 //! baselines `miopic`, `knn`, `gp` on the NoNoise fleet unless `--noise` says otherwise; a
 //! `.safetensors` path on the fleet the flags describe. Test episodes use seeds 10000.., so
@@ -25,9 +26,13 @@ use hetpatrol_estimator::vae::tch::{self, Device, Kind, Tensor};
 use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, VaeEstimator,
 };
-use hetpatrol_estimator::{score, select, Estimator, EstimatorChoice, EstimatorParams, Symmetries};
+use hetpatrol_estimator::{
+    score, select, Estimator, EstimatorChoice, EstimatorParams, KeepMeasuredChoice, ModelFleet,
+    Symmetries,
+};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{uint8, GridMap, LoadedMap, NoiseKind};
+use hetpatrol_world::ShekelParams;
 use rayon::prelude::*;
 use serde::{Deserialize, Deserializer, Serialize};
 use tracing::info;
@@ -52,10 +57,34 @@ pub enum TestKind {
 }
 
 impl TestKind {
-    fn defaults(self) -> (usize, usize) {
+    /// `(episodes, steps)` of the test.
+    pub fn defaults(self) -> (usize, usize) {
         match self {
             TestKind::Static => (50, 321),
             _ => (20, 3001),
+        }
+    }
+
+    /// Sets the ground truth's dynamics to this test's: drift every step (dynamic), a peak
+    /// added or removed every 300 steps (peaks), both, or neither.
+    pub fn apply(self, gt: &mut ShekelParams) {
+        let (dynamic, peak_change) = match self {
+            TestKind::Static => (false, 0),
+            TestKind::Peaks => (false, 300),
+            TestKind::Dynamic => (true, 0),
+            TestKind::DynamicPeaks => (true, 300),
+        };
+        gt.dynamic = dynamic;
+        gt.peak_change = peak_change;
+    }
+
+    /// The name `--test` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            TestKind::Static => "static",
+            TestKind::Peaks => "peaks",
+            TestKind::Dynamic => "dynamic",
+            TestKind::DynamicPeaks => "dynamic-peaks",
         }
     }
 }
@@ -66,7 +95,8 @@ impl TestKind {
 pub enum ProtocolKind {
     /// The thesis's: the network alone, one pass, uint8-quantised frames and truths.
     Thesis,
-    /// The estimator node's defaults: measured cells kept, eight symmetries, full precision.
+    /// The estimator node's defaults: measured cells kept (on a static lake only:
+    /// `keep_measured: auto`), eight symmetries, full precision.
     Deployed,
     /// `estimator:keep_measured` and `estimator:symmetries` as the params and `-p` set them.
     Params,
@@ -74,10 +104,12 @@ pub enum ProtocolKind {
 
 impl ProtocolKind {
     /// `(keep_measured, symmetries, quantize)`, or `None` to take them from the params.
-    fn settings(self) -> Option<(bool, Symmetries, bool)> {
+    fn settings(self) -> Option<(KeepMeasuredChoice, Symmetries, bool)> {
         match self {
-            ProtocolKind::Thesis => Some((false, Symmetries::None, true)),
-            ProtocolKind::Deployed => Some((true, Symmetries::Dihedral, false)),
+            ProtocolKind::Thesis => Some((KeepMeasuredChoice::Never, Symmetries::None, true)),
+            ProtocolKind::Deployed => {
+                Some((KeepMeasuredChoice::default(), Symmetries::Dihedral, false))
+            }
             ProtocolKind::Params => None,
         }
     }
@@ -100,7 +132,8 @@ pub struct Protocol {
     pub quantize: bool,
     /// The grid symmetries a VAE-UNet estimate averages.
     pub symmetries: Symmetries,
-    /// Whether exact measurements overwrite the estimate.
+    /// Whether exact measurements overwrite the estimate (`keep_measured: auto` resolved
+    /// for the test's truth).
     pub keep_measured: bool,
     /// Prior samples per VAE-UNet estimate.
     pub samples: i64,
@@ -161,7 +194,8 @@ pub struct EvaluateArgs {
     /// Steps per episode (default 321 for static, 3001 otherwise).
     #[arg(long)]
     pub steps: Option<usize>,
-    /// Comma-separated: nodrone, nonoise, fisheye, mean, miopic, knn, gp, or .safetensors paths.
+    /// Comma-separated: nodrone, nonoise, nonoise_dynamic, fisheye, mean, miopic, knn, gp, or
+    /// .safetensors paths.
     #[arg(long, default_value = "nodrone,nonoise,fisheye,mean,miopic,knn")]
     pub models: String,
     /// Folder of the shipped models.
@@ -225,7 +259,14 @@ fn nan_for_null<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
 /// Models in the order the thesis tabulates them, then the baselines, then the rest by name.
 fn table_order(name: &str) -> (usize, String) {
     let known = [
-        "nonoise", "fisheye", "nodrone", "mean", "miopic", "knn", "gp",
+        "nonoise",
+        "nonoise_dynamic",
+        "fisheye",
+        "nodrone",
+        "mean",
+        "miopic",
+        "knn",
+        "gp",
     ];
     let rank = known.iter().position(|k| *k == name).unwrap_or(known.len());
     (rank, name.to_owned())
@@ -270,8 +311,9 @@ fn model_fleet(name: &str, base: &FleetParams, noise_flag: Option<NoiseKind>) ->
     let mut p = base.clone();
     match name {
         "nodrone" => p = p.without_drones(),
-        "nonoise" | "mean" => {
-            p.drone.noise = NoiseKind::parse(name).unwrap_or(NoiseKind::NoNoise);
+        "nonoise" | "nonoise_dynamic" | "mean" => {
+            p.drone.noise =
+                NoiseKind::parse(name.trim_end_matches("_dynamic")).unwrap_or(NoiseKind::NoNoise);
             p.estimator.influence_drone_visited_map = false;
         }
         "fisheye" => {
@@ -298,25 +340,38 @@ fn make_estimator(
     let mut p = params.estimator.clone();
     p.models_dir.clone_from(&a.models_dir);
     p.prior_samples = a.samples;
-    p.estimator = if SHIPPED.contains(&name) {
-        EstimatorChoice::Vae
-    } else {
-        EstimatorChoice::parse(name)?
+    p.estimator = match model_file(name, a, params) {
+        // A shipped name is its own file, whatever the test's truth does; `vae` would pick
+        // by the truth.
+        Some(file) if SHIPPED.contains(&name) => EstimatorChoice::File(file),
+        _ => EstimatorChoice::parse(name)?,
     };
-    let (est, _) = select::build(&p, params.drones())
+    let (est, _) = select::build(&p, params.model_fleet())
         .with_context(|| format!("building model `{name}` (try --models knn as a fallback)"))?;
     Ok(est)
 }
 
-/// Model names that are shipped networks, each loaded for its own fleet's drones and noise.
-const SHIPPED: [&str; 4] = ["nodrone", "nonoise", "fisheye", "mean"];
+/// Model names that are shipped networks, each loaded for its own fleet's drones and noise;
+/// `nonoise_dynamic` is the age-aware NoNoise model for drifting lakes.
+const SHIPPED: [&str; 5] = ["nodrone", "nonoise", "nonoise_dynamic", "fisheye", "mean"];
+
+/// The mission a shipped model name stands for: its fleet's drones, and a changing lake for
+/// the age-aware model only, so that every test scores the model it names (the node picks
+/// by its world's truth instead; the estimator is still told what the test's lake does).
+fn shipped_fleet(name: &str, params: &FleetParams) -> ModelFleet {
+    ModelFleet {
+        drones: params.drones(),
+        changing_lake: name.ends_with("_dynamic"),
+        drifting_lake: name.ends_with("_dynamic"),
+    }
+}
 
 /// The weights file a model name loads, if it is a network.
 fn model_file(name: &str, a: &EvaluateArgs, params: &FleetParams) -> Option<PathBuf> {
     if SHIPPED.contains(&name) {
         Some(select::shipped_model_path(
             Path::new(&a.models_dir),
-            params.drones(),
+            shipped_fleet(name, params),
         ))
     } else if name.ends_with(".safetensors") {
         Some(PathBuf::from(name))
@@ -474,25 +529,14 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         }
         None => a.quantize.unwrap_or(false),
     };
-    let gt = &mut base.world.ground_truth;
-    match a.test {
-        TestKind::Static => {
-            gt.dynamic = false;
-            gt.peak_change = 0;
-        }
-        TestKind::Peaks => {
-            gt.dynamic = false;
-            gt.peak_change = 300;
-        }
-        TestKind::Dynamic => {
-            gt.dynamic = true;
-            gt.peak_change = 0;
-        }
-        TestKind::DynamicPeaks => {
-            gt.dynamic = true;
-            gt.peak_change = 300;
-        }
-    }
+    a.test.apply(&mut base.world.ground_truth);
+    // Resolved here, for the test's truth: the model names pick their networks by name, not
+    // by the truth (`shipped_fleet`), so `auto` must not be resolved from them.
+    let keep = base
+        .estimator
+        .keep_measured
+        .keeps(base.world.ground_truth.changes());
+    base.estimator.keep_measured = keep.into();
     let loaded = a.fleet.map(&base)?;
     let (map, source) = (&*loaded.map, loaded.description.clone());
     let names: Vec<String> = a
@@ -514,7 +558,7 @@ pub fn run(a: EvaluateArgs) -> Result<ExitCode> {
         first_seed: a.seed,
         quantize,
         symmetries: base.estimator.symmetries,
-        keep_measured: base.estimator.keep_measured,
+        keep_measured: keep,
         samples: a.samples,
         map: source.clone(),
         water_cells: map.water_count(),

@@ -505,7 +505,7 @@ impl Validation {
 }
 
 fn estimator_of(params: &FleetParams) -> Result<Box<dyn hetpatrol_estimator::Estimator>> {
-    let (e, _) = hetpatrol_estimator::select::build(&params.estimator, params.drones())?;
+    let (e, _) = hetpatrol_estimator::select::build(&params.estimator, params.model_fleet())?;
     Ok(e)
 }
 

@@ -17,7 +17,8 @@ use anyhow::{bail, ensure, Context, Result};
 use hetpatrol_estimator::vae::model::MIN_SIDE;
 use hetpatrol_estimator::vae::tch::{self, Device, Tensor};
 use hetpatrol_estimator::vae::{
-    trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, Vgg16Features,
+    input_channels, scale_of, trainable_parameters, vae_loss, LossWeights, ModelConfig, Network,
+    Vgg16Features, FRESHNESS_TIME_S,
 };
 use hetpatrol_estimator::{score, Scores};
 use hetpatrol_grid::{stream_seed, GridMap};
@@ -32,6 +33,7 @@ use hetpatrol_grid::LoadedMap;
 use hetpatrol_render::plot_lines;
 
 use crate::adam::Adam;
+use crate::evaluate::TestKind;
 use crate::npy::{read_info, Dtype};
 
 /// Frames of an episode are drawn from events 0..=320 (321 frames, SYSTEM.md §8).
@@ -103,6 +105,17 @@ pub struct TrainArgs {
     /// Fraction of the run's budget over which the rate falls to --lr-final.
     #[arg(long, default_value_t = 0.3)]
     pub lr_decay_fraction: f64,
+    /// Ground-truth dynamics of generated episodes, taken in turn batch by batch like the
+    /// lakes: `static`, `peaks`, `dynamic`, `dynamic-peaks` (the four tests of `hetpatrol
+    /// evaluate`). Frames of a changing truth come from its test's 3001 events. Default: the
+    /// params' own ground truth.
+    #[arg(long, value_name = "KINDS")]
+    pub truths: Option<String>,
+    /// Give the network a third input, how recent each cell's value is
+    /// (`Observations::freshness`): the age-aware model for changing lakes. With --init from
+    /// a two-input model, the new channel's weights start at zero.
+    #[arg(long)]
+    pub freshness: bool,
     /// Rows of generated random lakes, `MIN-MAX` (validation keeps 32-112).
     #[arg(long, value_name = "MIN-MAX", default_value = "32-112", value_parser = parse_range)]
     pub lake_rows: (usize, usize),
@@ -186,7 +199,58 @@ pub struct TrainState {
 /// Frames with the lake each was taken on.
 type Frames = Vec<(Frame, Arc<GridMap>)>;
 
-/// One frame: the two input channels and the truth, row-major f32.
+/// How a network's inputs are built from observations.
+#[derive(Clone, Copy, Debug)]
+struct Encoding {
+    cfg: ModelConfig,
+    freshness_time_s: f64,
+}
+
+impl Encoding {
+    fn of(net: &Network) -> Encoding {
+        Encoding {
+            cfg: net.net.config(),
+            freshness_time_s: net.net.freshness_time_s().unwrap_or(FRESHNESS_TIME_S),
+        }
+    }
+}
+
+/// Parses `--truths`.
+pub fn parse_truths(spec: &str) -> Result<Vec<TestKind>> {
+    let mut out = Vec::new();
+    for part in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        out.push(
+            <TestKind as clap::ValueEnum>::from_str(part, false).map_err(|_| {
+                anyhow::anyhow!(
+                    "--truths: unknown ground truth `{part}` (use static, peaks, dynamic, dynamic-peaks)"
+                )
+            })?,
+        );
+    }
+    ensure!(!out.is_empty(), "--truths names no ground truth");
+    Ok(out)
+}
+
+/// The fleet parameters of an episode with ground truth `truth` (`None`: as given).
+fn with_truth(params: &FleetParams, truth: Option<TestKind>) -> FleetParams {
+    let mut p = params.clone();
+    if let Some(t) = truth {
+        t.apply(&mut p.world.ground_truth);
+    }
+    p
+}
+
+/// Events an episode's frames are drawn from: 321 for a static truth (SYSTEM.md §8), a
+/// changing truth's whole test, 3001, so that the model sees lakes long after they moved.
+fn episode_events(truth: Option<TestKind>, params: &FleetParams) -> usize {
+    match truth {
+        Some(t) => t.defaults().1,
+        None if params.world.ground_truth.changes() => TestKind::Dynamic.defaults().1,
+        None => EPISODE_FRAMES,
+    }
+}
+
+/// One frame: the input channels and the truth, row-major f32.
 struct Frame {
     obs: Vec<f32>,
     truth: Vec<f32>,
@@ -204,7 +268,8 @@ struct Batch {
 fn to_batch(frames: &[(Frame, Arc<GridMap>)]) -> Batch {
     let (h, w) = frames[0].1.shape();
     let n = frames.len() as i64;
-    let mut obs = Vec::with_capacity(frames.len() * 2 * h * w);
+    let c = (frames[0].0.obs.len() / (h * w).max(1)) as i64;
+    let mut obs = Vec::with_capacity(frames.len() * c as usize * h * w);
     let mut truth = Vec::with_capacity(frames.len() * h * w);
     let mut mask = Vec::with_capacity(frames.len() * h * w);
     let mut water = Vec::with_capacity(frames.len());
@@ -216,7 +281,7 @@ fn to_batch(frames: &[(Frame, Arc<GridMap>)]) -> Batch {
     }
     let (h, w) = (h as i64, w as i64);
     Batch {
-        obs: Tensor::from_slice(&obs).view([n, 2, h, w]),
+        obs: Tensor::from_slice(&obs).view([n, c, h, w]),
         truth: Tensor::from_slice(&truth).view([n, 1, h, w]),
         mask: Tensor::from_slice(&mask).view([n, 1, h, w]),
         water,
@@ -273,25 +338,26 @@ fn episode_frames(
     params: &FleetParams,
     seed: u64,
     steps: &[usize],
+    enc: Encoding,
 ) -> Result<Vec<Frame>> {
     let loaded = LoadedMap::from_map(map, params.world.cell_size_m, "training lake")?;
     let (mut fleet, _) = HeadlessBus::with_miopic(loaded, params, seed)?;
     let mut out = Vec::with_capacity(steps.len());
+    // As the estimator feeds an age-aware model (`vae::freshness_time_s`): on a static
+    // truth nothing grows stale, and every measured cell reads fresh.
+    let tau = if params.world.ground_truth.changes() {
+        enc.freshness_time_s
+    } else {
+        f64::INFINITY
+    };
     let last = steps.iter().copied().max().unwrap_or(0);
     let mut next = 0;
     for t in 0..=last {
         fleet.step()?;
         while next < steps.len() && steps[next] == t {
             let obs = fleet.observations();
-            let mut x: Vec<f32> = obs
-                .visited()
-                .as_slice()
-                .iter()
-                .map(|&v| f32::from(u8::from(v)))
-                .collect();
-            x.extend_from_slice(obs.miopic());
             out.push(Frame {
-                obs: x,
+                obs: input_channels(obs, &enc.cfg, tau),
                 truth: fleet.world().truth().values().to_vec(),
             });
             next += 1;
@@ -334,27 +400,41 @@ fn batch_lake_kind(kinds: &[LakeKind], batch: u64) -> &LakeKind {
     &kinds[(batch % kinds.len() as u64) as usize]
 }
 
+/// The ground truth of generated batch `batch`: the truths take turns after each full round
+/// of the lake kinds, so every lake kind meets every truth.
+fn batch_truth(truths: &[TestKind], lakes: usize, batch: u64) -> Option<TestKind> {
+    if truths.is_empty() {
+        return None;
+    }
+    Some(truths[((batch / lakes.max(1) as u64) % truths.len() as u64) as usize])
+}
+
 /// A generated batch: `episodes` fresh episodes on one lake kind, `per_episode` frames each
 /// at random events in 0..321.
+#[allow(clippy::too_many_arguments)]
 fn generate_batch(
     kind: &LakeKind,
+    truth: Option<TestKind>,
     params: &FleetParams,
     shape: &LakeShape,
     first_seed: u64,
     episodes: usize,
     per_episode: usize,
+    enc: Encoding,
 ) -> Result<Vec<(Frame, Arc<GridMap>)>> {
     let size = random_lake_size(stream_seed(first_seed, "lake-size", 0), shape);
+    let params = &with_truth(params, truth);
+    let events = episode_events(truth, params) as u64;
     let per = (0..episodes)
         .into_par_iter()
         .map(|k| {
             let seed = first_seed + k as u64;
             let (map, p) = episode_lake(kind, params, seed, size);
             let mut steps: Vec<usize> = (0..per_episode as u64)
-                .map(|j| (stream_seed(seed, "frame", j) % EPISODE_FRAMES as u64) as usize)
+                .map(|j| (stream_seed(seed, "frame", j) % events) as usize)
                 .collect();
             steps.sort_unstable();
-            let frames = episode_frames(map.clone(), &p, seed, &steps)
+            let frames = episode_frames(map.clone(), &p, seed, &steps, enc)
                 .with_context(|| format!("training episode {seed}"))?;
             Ok(frames
                 .into_iter()
@@ -366,17 +446,28 @@ fn generate_batch(
 }
 
 /// The validation set: `episodes` episodes with seeds 20000.., alternating over the lake
-/// kinds, frames after events 0, 40, …, 320; one batch per episode.
-fn validation_set(kinds: &[LakeKind], params: &FleetParams, episodes: usize) -> Result<Vec<Batch>> {
-    let steps: Vec<usize> = (0..EPISODE_FRAMES).step_by(40).collect();
+/// kinds (and, after each round of them, over the truths), nine frames spread evenly over
+/// the episode's events (after events 0, 40, …, 320 for a static truth); one batch per
+/// episode.
+fn validation_set(
+    kinds: &[LakeKind],
+    truths: &[TestKind],
+    params: &FleetParams,
+    episodes: usize,
+    enc: Encoding,
+) -> Result<Vec<Batch>> {
     (0..episodes)
         .into_par_iter()
         .map(|k| {
             let seed = VALIDATION_SEED0 + k as u64;
             let kind = &kinds[k % kinds.len()];
+            let truth = batch_truth(truths, kinds.len(), k as u64);
+            let params = &with_truth(params, truth);
+            let events = episode_events(truth, params);
+            let steps: Vec<usize> = (0..events).step_by((events - 1) / 8).collect();
             let size = random_lake_size(stream_seed(seed, "lake-size", 0), &LakeShape::default());
             let (map, p) = episode_lake(kind, params, seed, size);
-            let frames = episode_frames(map.clone(), &p, seed, &steps)
+            let frames = episode_frames(map.clone(), &p, seed, &steps, enc)
                 .with_context(|| format!("validation episode {seed}"))?;
             let frames: Vec<_> = frames.into_iter().map(|f| (f, map.clone())).collect();
             Ok(to_batch(&frames))
@@ -605,6 +696,10 @@ struct Card<'a> {
     architecture: String,
     scale: i64,
     trainable_parameters: i64,
+    /// The observation channels, in order.
+    inputs: Vec<&'static str>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    freshness_time_s: Option<f64>,
     fleet: CardFleet,
     training: TrainingInfo<'a>,
     validation: ValidationInfo,
@@ -624,6 +719,7 @@ struct CardFleet {
 struct TrainingInfo<'a> {
     data: String,
     lakes: &'a str,
+    ground_truths: String,
     episodes_generated: u64,
     frames_seen: u64,
     optimiser_steps: usize,
@@ -700,7 +796,9 @@ pub fn run(a: TrainArgs) -> Result<()> {
         }
         None => match &a.init {
             Some(ckpt) => {
-                let n = Network::load(ckpt, Device::Cpu)
+                let cfg = scale_of(ckpt)?;
+                let cfg = cfg.with_freshness(cfg.freshness || a.freshness);
+                let n = Network::widened_from(ckpt, &cfg, Device::Cpu)
                     .with_context(|| format!("initialising from {}", ckpt.display()))?;
                 // Its progress, when it has one, so that this run's episodes are new ones.
                 let before = state_beside(ckpt)?.unwrap_or_default();
@@ -720,11 +818,27 @@ pub fn run(a: TrainArgs) -> Result<()> {
             }
             None => {
                 tch::manual_seed(0);
-                Network::new(&ModelConfig::new(a.scale)?, Device::Cpu)
+                Network::new(
+                    &ModelConfig::new(a.scale)?.with_freshness(a.freshness),
+                    Device::Cpu,
+                )
             }
         },
     };
     state.scale = network.net.config().scale;
+    let enc = Encoding::of(&network);
+    ensure!(
+        !(a.dataset.is_some() && enc.cfg.freshness),
+        "--dataset: NPY frames hold two channels (visited, miopic) and no measurement times, so they cannot train a model with the freshness channel"
+    );
+    let truths = match &a.truths {
+        Some(spec) => parse_truths(spec)?,
+        None => Vec::new(),
+    };
+    ensure!(
+        truths.is_empty() || a.dataset.is_none(),
+        "--truths sets generated episodes' ground truth; an NPY dataset holds its own"
+    );
     let params_count = trainable_parameters(&network.vs);
     let mut opt = Adam::new(&network.vs, a.lr);
     if let Some(ckpt) = &a.resume {
@@ -804,7 +918,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
             }
             batches
         }
-        _ => validation_set(&kinds, &params, a.val_episodes)?,
+        _ => validation_set(&kinds, &truths, &params, a.val_episodes, enc)?,
     };
     let val_frames: usize = val_set.iter().map(|b| b.obs.size()[0] as usize).sum();
     info!(
@@ -817,7 +931,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
     let per_batch_eps = a.batch.div_ceil(a.frames_per_episode);
     let rx: Option<Receiver<Result<Frames>>> = if npy.is_none() {
         let (tx, rx) = sync_channel(2);
-        let (kinds, params, fpe) = (kinds.clone(), params.clone(), a.frames_per_episode);
+        let (kinds, truths, params, fpe) = (
+            kinds.clone(),
+            truths.clone(),
+            params.clone(),
+            a.frames_per_episode,
+        );
         let shape = LakeShape {
             rows: a.lake_rows,
             cols: a.lake_cols,
@@ -826,14 +945,16 @@ pub fn run(a: TrainArgs) -> Result<()> {
         let mut next = state.episodes;
         let batch = a.batch;
         std::thread::spawn(move || loop {
-            let kind = batch_lake_kind(&kinds, next / per_batch_eps as u64);
+            let b = next / per_batch_eps as u64;
             let r = generate_batch(
-                kind,
+                batch_lake_kind(&kinds, b),
+                batch_truth(&truths, kinds.len(), b),
                 &params,
                 &shape,
                 TRAIN_SEED0 + next,
                 per_batch_eps,
                 fpe,
+                enc,
             )
             .map(|mut f| {
                 f.truncate(batch);
@@ -1028,6 +1149,12 @@ pub fn run(a: TrainArgs) -> Result<()> {
         ),
         scale: state.scale,
         trainable_parameters: params_count,
+        inputs: if enc.cfg.freshness {
+            vec!["visited", "miopic", "freshness"]
+        } else {
+            vec!["visited", "miopic"]
+        },
+        freshness_time_s: enc.cfg.freshness.then_some(enc.freshness_time_s),
         fleet: CardFleet {
             asvs: params.world.asv_starts.len(),
             drones: params.world.drone_starts.len(),
@@ -1039,11 +1166,21 @@ pub fn run(a: TrainArgs) -> Result<()> {
             data: match &a.dataset {
                 Some(d) => format!("NPY dataset {}", d.display()),
                 None => format!(
-                    "generated on the fly by the headless simulator: fresh episodes (seeds {TRAIN_SEED0}..) every batch, {} frames per episode at random events 0..320, Shekel ground truths",
+                    "generated on the fly by the headless simulator: fresh episodes (seeds {TRAIN_SEED0}..) every batch, {} frames per episode at random events (0..320 of a static truth, 0..3000 of a changing one), Shekel ground truths",
                     a.frames_per_episode
                 ),
             },
             lakes: &lakes_label,
+            ground_truths: match &a.truths {
+                Some(t) => format!("{t}, one batch each after every round of the lakes"),
+                None => {
+                    let gt = &params.world.ground_truth;
+                    format!(
+                        "the params' (dynamic {}, peak change every {} steps)",
+                        gt.dynamic, gt.peak_change
+                    )
+                }
+            },
             episodes_generated: state.episodes,
             frames_seen: state.frames,
             optimiser_steps: state.step,
@@ -1127,6 +1264,70 @@ pub fn plot_loss_curve(csv: &Path, png: &Path, name: &str) -> Result<()> {
 mod tests {
     use super::*;
 
+    fn two_inputs() -> Encoding {
+        Encoding {
+            cfg: ModelConfig::new(8).expect("valid"),
+            freshness_time_s: FRESHNESS_TIME_S,
+        }
+    }
+
+    #[test]
+    fn every_lake_kind_meets_every_truth() {
+        let truths = parse_truths("static,dynamic,dynamic-peaks").expect("valid");
+        assert!(parse_truths("static,moving").is_err());
+        assert!(parse_truths(" , ").is_err());
+        let pairs: std::collections::BTreeSet<(u64, &str)> = (0..6)
+            .map(|b| {
+                let t = batch_truth(&truths, 2, b).expect("some truth");
+                (b % 2, t.name())
+            })
+            .collect();
+        assert_eq!(pairs.len(), 6, "2 lakes × 3 truths in 6 batches: {pairs:?}");
+        assert_eq!(batch_truth(&[], 2, 5), None);
+    }
+
+    #[test]
+    fn changing_truths_give_frames_late_in_long_episodes_with_their_freshness() {
+        let params = FleetParams::defaults().expect("shipped defaults");
+        let shape = LakeShape {
+            rows: (32, 32),
+            cols: (32, 32),
+            ..LakeShape::default()
+        };
+        let enc = Encoding {
+            cfg: ModelConfig::new(8).expect("valid").with_freshness(true),
+            freshness_time_s: FRESHNESS_TIME_S,
+        };
+        assert_eq!(episode_events(Some(TestKind::Static), &params), 321);
+        assert_eq!(episode_events(Some(TestKind::DynamicPeaks), &params), 3001);
+        let frames = generate_batch(
+            &LakeKind::Random,
+            Some(TestKind::Dynamic),
+            &params,
+            &shape,
+            TRAIN_SEED0,
+            1,
+            2,
+            enc,
+        )
+        .expect("batch");
+        for (f, map) in &frames {
+            let cells = map.rows() * map.cols();
+            assert_eq!(f.obs.len(), 3 * cells, "three input channels");
+            let (visited, fresh) = (&f.obs[..cells], &f.obs[2 * cells..]);
+            // Every visited cell has a freshness in (0, 1] (a drone's square also gives
+            // cells it does not mark visited one); some cell was measured by the newest
+            // report.
+            for (v, fr) in visited.iter().zip(fresh) {
+                assert!((0.0..=1.0).contains(fr));
+                if *v == 1.0 {
+                    assert!(*fr > 0.0);
+                }
+            }
+            assert!(fresh.contains(&1.0));
+        }
+    }
+
     #[test]
     fn the_rate_holds_then_falls_linearly_to_its_final_value() {
         let s = LrSchedule {
@@ -1181,8 +1382,17 @@ mod tests {
         };
         let mut shapes = std::collections::BTreeSet::new();
         for first_seed in [TRAIN_SEED0, TRAIN_SEED0 + 2, TRAIN_SEED0 + 4] {
-            let frames = generate_batch(&LakeKind::Random, &params, &shape, first_seed, 2, 1)
-                .expect("batch");
+            let frames = generate_batch(
+                &LakeKind::Random,
+                None,
+                &params,
+                &shape,
+                first_seed,
+                2,
+                1,
+                two_inputs(),
+            )
+            .expect("batch");
             assert_eq!(frames.len(), 2);
             for (frame, map) in &frames {
                 let (r, c) = map.shape();
@@ -1197,11 +1407,13 @@ mod tests {
         );
         let fixed_batch = generate_batch(
             &LakeKind::Fixed(fixed.clone()),
+            None,
             &params,
             &shape,
             TRAIN_SEED0,
             1,
             1,
+            two_inputs(),
         )
         .expect("batch");
         assert!(Arc::ptr_eq(&fixed_batch[0].1, &fixed));

@@ -11,7 +11,7 @@
 //! clock travels on a topic of its own, and at 100× real time the 5 s horizon is 50 ms of
 //! delivery skew. A gate made [`TimeGate::waiting`] holds such a report, up to `wait_s` beyond
 //! the horizon, until the clock catches up, instead of refusing good data.
-use crate::{Reject, RejectKind, Stamp, VehiclePose, FREE_RUNNING_WAIT_S, MAX_EARLY};
+use crate::{Reject, RejectKind, Stamp, VehiclePose, MAX_EARLY};
 
 /// Checks that `stamp` is at most `horizon_s` ahead of `newest`, the newest time the node
 /// knows.
@@ -47,14 +47,6 @@ impl<T> TimeGate<T> {
     /// A gate that lets stamps at most `horizon_s` ahead of the newest known time through.
     pub fn new(horizon_s: f64) -> TimeGate<T> {
         TimeGate::waiting(horizon_s, 0.0)
-    }
-
-    /// The gate of a node that keeps the fleet's data (the estimator, the coordinator):
-    /// strict in lockstep, where nothing can come before its state's tick; free running, it
-    /// waits [`FREE_RUNNING_WAIT_S`] for the clock.
-    pub fn for_data(horizon_s: f64, lockstep: bool) -> TimeGate<T> {
-        let wait_s = if lockstep { 0.0 } else { FREE_RUNNING_WAIT_S };
-        TimeGate::waiting(horizon_s, wait_s)
     }
 
     /// A gate that also holds stamps up to `wait_s` beyond the horizon until the time
@@ -206,6 +198,23 @@ mod tests {
         );
         g.advance(at(105.0));
         assert_eq!(g.ready(at(110.0)), Ok(true));
+        // A fleet at 100× real time whose clock reached this node 1.1 s of wall time late:
+        // 111 s ahead is within its wait (3 wall seconds, 300 sim seconds), not at 1×.
+        let mut fast: TimeGate<f64> = TimeGate::waiting(5.0, crate::data_wait_s(false, 100.0));
+        fast.advance(at(100.0));
+        assert_eq!(fast.ready(at(211.0)), Ok(false));
+        assert_eq!(
+            fast.ready(at(406.0)).map_err(|r| r.kind),
+            Err(RejectKind::Future)
+        );
+        let mut slow: TimeGate<f64> = TimeGate::waiting(5.0, crate::data_wait_s(false, 1.0));
+        slow.advance(at(100.0));
+        assert_eq!(
+            slow.ready(at(211.0)).map_err(|r| r.kind),
+            Err(RejectKind::Future)
+        );
+        assert_eq!(crate::data_wait_s(true, 100.0), 0.0, "lockstep never waits");
+        assert_eq!(crate::data_wait_s(false, f64::NAN), 60.0);
         // Without a wait, the same report is refused at once.
         let mut strict: TimeGate<f64> = TimeGate::new(5.0);
         strict.advance(at(100.0));

@@ -16,10 +16,32 @@ pub const MIN_FLIGHT_CELLS: f64 = 1.0;
 /// How far a free-running node lets a stamp be ahead of its own clock, seconds.
 pub const FREE_RUNNING_HORIZON_S: f64 = 5.0;
 
-/// How much further ahead a free-running estimator or coordinator holds a report, seconds,
-/// waiting for the `/clock` that covers it (which travels on a topic of its own), before it
-/// refuses it: at 100× real time, 0.6 s of delivery skew.
+/// How much further ahead a free-running estimator or coordinator holds a report, seconds
+/// of sim time, waiting for the `/clock` that covers it (which travels on a topic of its
+/// own), before it refuses it; at least [`FREE_RUNNING_WAIT_WALL_S`] of wall time at the
+/// fleet's pace ([`data_wait_s`]).
 pub const FREE_RUNNING_WAIT_S: f64 = 60.0;
+
+/// The wall time of delivery skew a free-running estimator or coordinator waits out: a
+/// clock reader that matches late at start-up, or a loaded machine, delays `/clock` by wall
+/// seconds, which a fleet at 100× real time turns into hundreds of sim seconds.
+pub const FREE_RUNNING_WAIT_WALL_S: f64 = 3.0;
+
+/// The wait beyond the horizon of a node that keeps the fleet's data: none in lockstep,
+/// where nothing comes before its state's tick; free running, [`FREE_RUNNING_WAIT_S`] or
+/// [`FREE_RUNNING_WAIT_WALL_S`] at `real_time_factor` sim seconds per wall second (1 in wall
+/// time), whichever is longer.
+pub fn data_wait_s(lockstep: bool, real_time_factor: f64) -> f64 {
+    if lockstep {
+        return 0.0;
+    }
+    let rtf = if real_time_factor.is_finite() {
+        real_time_factor
+    } else {
+        1.0
+    };
+    FREE_RUNNING_WAIT_S.max(rtf * FREE_RUNNING_WAIT_WALL_S)
+}
 
 /// Vehicle speeds and the grid they move on.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -52,7 +52,10 @@ pub use gate::{PoseGate, TimeGate};
 pub use guidance::{Guidance, GuideMap, RewardModel};
 pub use helm::Helm;
 pub use intake::{Intake, MAX_AHEAD, MAX_EARLY};
-pub use kinematics::{Kinematics, FREE_RUNNING_HORIZON_S, FREE_RUNNING_WAIT_S, MIN_FLIGHT_CELLS};
+pub use kinematics::{
+    data_wait_s, Kinematics, FREE_RUNNING_HORIZON_S, FREE_RUNNING_WAIT_S, FREE_RUNNING_WAIT_WALL_S,
+    MIN_FLIGHT_CELLS,
+};
 pub use reject::{Reject, RejectKind};
 pub use reports::{Claim, Goal, SampleReport, SnapshotReport, VehiclePose, Watermarks};
 pub use roster::Roster;

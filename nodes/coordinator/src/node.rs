@@ -45,6 +45,9 @@ pub struct CoordinatorConfig {
     pub publish_period_s: f64,
     /// How far a stamp may be ahead of the newest known time, seconds.
     pub horizon_s: f64,
+    /// How much further ahead a report is held until the clock covers it, seconds
+    /// ([`hetpatrol_protocol::data_wait_s`]: 0 in lockstep).
+    pub wait_s: f64,
     /// The filter of the fleet's drone cameras: snapshots through another are refused, as
     /// the estimator refuses them.
     pub camera: NoiseKind,
@@ -205,7 +208,7 @@ impl CoordinatorNode {
             held: None,
             truth: None,
             events: 0,
-            gate: TimeGate::for_data(cfg.horizon_s, cfg.lockstep),
+            gate: TimeGate::waiting(cfg.horizon_s, cfg.wait_s),
             start: None,
             last_time: None,
             last_publish: None,
@@ -783,6 +786,7 @@ mod tests {
                 },
                 publish_period_s: 1.0,
                 horizon_s: 1000.0,
+                wait_s: hetpatrol_protocol::data_wait_s(lockstep, 1.0),
                 camera: NoiseKind::NoNoise,
                 camera_side: 3,
             },

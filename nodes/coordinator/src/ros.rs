@@ -126,6 +126,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             } else {
                 5.0 + params.idleness_period_s
             },
+            wait_s: hetpatrol_protocol::data_wait_s(lockstep, world.pace(setup.use_sim_time())),
             camera: drone.noise,
             camera_side: world.influence_side,
         },

@@ -170,6 +170,85 @@ pub enum Symmetries {
     Dihedral,
 }
 
+/// When the published estimate keeps the exact measurements ([`KeepMeasured`]): the
+/// `keep_measured` parameter.
+///
+/// A measurement is the best estimate of its cell while the lake stays as it was measured.
+/// On a lake that changes it goes stale, and kept, it overwrites what an age-aware model
+/// makes of it: on drifting truths the age-aware NoNoise model's W_RMSE goes from 0.164 to
+/// 0.235 with the measurements kept (validation seeds). So the default keeps them on a
+/// static lake only.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum KeepMeasuredChoice {
+    /// Keep them where the lake does not change (the world's ground truth is static).
+    #[default]
+    Auto,
+    /// Always keep them.
+    Always,
+    /// Never: the estimator's own output everywhere (the thesis's protocol).
+    Never,
+}
+
+impl KeepMeasuredChoice {
+    /// Whether measurements are kept on a lake that changes (`changing_lake`) or not.
+    pub fn keeps(self, changing_lake: bool) -> bool {
+        match self {
+            KeepMeasuredChoice::Auto => !changing_lake,
+            KeepMeasuredChoice::Always => true,
+            KeepMeasuredChoice::Never => false,
+        }
+    }
+
+    /// `auto`, `true` or `false`.
+    pub fn name(self) -> &'static str {
+        match self {
+            KeepMeasuredChoice::Auto => "auto",
+            KeepMeasuredChoice::Always => "true",
+            KeepMeasuredChoice::Never => "false",
+        }
+    }
+}
+
+impl From<bool> for KeepMeasuredChoice {
+    fn from(keep: bool) -> Self {
+        if keep {
+            KeepMeasuredChoice::Always
+        } else {
+            KeepMeasuredChoice::Never
+        }
+    }
+}
+
+impl serde::Serialize for KeepMeasuredChoice {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        // Always a string, so the ROS parameter keeps one type whatever its value.
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for KeepMeasuredChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        /// A params file may say `true`/`false` as a YAML boolean or as a string.
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Bool(bool),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Bool(b) => Ok(b.into()),
+            Raw::Text(t) => match t.as_str() {
+                "auto" => Ok(KeepMeasuredChoice::Auto),
+                "true" => Ok(KeepMeasuredChoice::Always),
+                "false" => Ok(KeepMeasuredChoice::Never),
+                other => Err(serde::de::Error::custom(format!(
+                    "`{other}`: use auto, true or false"
+                ))),
+            },
+        }
+    }
+}
+
 /// Which estimator to build (after [`crate::select`] resolved `auto` and `vae`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorKind {
@@ -185,20 +264,22 @@ pub enum EstimatorKind {
 
 impl EstimatorKind {
     /// Builds the estimator, wrapped in [`KeepMeasured`] when `keep_measured`; a VAE-UNet
-    /// averages over `symmetries` with `samples` prior samples. A VAE file that is missing
-    /// or corrupt is an error naming it.
+    /// averages over `symmetries` with `samples` prior samples, and an age-aware one reads
+    /// the values' age when `changing_lake`. A VAE file that is missing or corrupt is an
+    /// error naming it.
     pub fn build(
         &self,
         keep_measured: bool,
         symmetries: Symmetries,
         samples: i64,
+        changing_lake: bool,
     ) -> Result<Box<dyn Estimator>, EstimateError> {
         let est: Box<dyn Estimator> = match self {
             // The miopic map is the measurements: nothing to keep.
             EstimatorKind::Miopic => return Ok(Box::new(Miopic)),
             EstimatorKind::Knn => Box::new(crate::Knn::default()),
             EstimatorKind::Gp => Box::new(crate::GaussianProcess::default()),
-            EstimatorKind::Vae(path) => build_vae(path, symmetries, samples)?,
+            EstimatorKind::Vae(path) => build_vae(path, symmetries, samples, changing_lake)?,
         };
         Ok(if keep_measured {
             Box::new(KeepMeasured::new(est))
@@ -213,18 +294,25 @@ fn build_vae(
     path: &Path,
     symmetries: Symmetries,
     samples: i64,
+    changing_lake: bool,
 ) -> Result<Box<dyn Estimator>, EstimateError> {
     crate::vae::VaeEstimator::load(path)
         .map(|mut e| {
             e.symmetries = symmetries;
             e.samples = samples;
+            e.changing_lake = changing_lake;
             Box::new(e) as Box<dyn Estimator>
         })
         .map_err(|e| EstimateError::Model(e.to_string()))
 }
 
 #[cfg(not(feature = "vae"))]
-fn build_vae(path: &Path, _: Symmetries, _: i64) -> Result<Box<dyn Estimator>, EstimateError> {
+fn build_vae(
+    path: &Path,
+    _: Symmetries,
+    _: i64,
+    _: bool,
+) -> Result<Box<dyn Estimator>, EstimateError> {
     Err(EstimateError::NoVae(path.display().to_string()))
 }
 

@@ -3,7 +3,9 @@
 //! # Brief overview
 //!
 //! * [`Observations`] — the miopic map (last measured value per cell) and the visited mask:
-//!   the two input channels of the estimators and of the datasets.
+//!   the two input channels of the estimators and of the datasets; and each cell's
+//!   freshness (how long before the newest report it was measured), the third input of the
+//!   age-aware model.
 //! * [`score`] — MSE, RMSE, importance-weighted RMSE and R² on water cells.
 //! * [`EstimatorParams`] — the `estimator` node's parameters.
 //! * [`Estimator`] / [`EstimatorKind`] — one interface for [`Miopic`], the baselines [`Knn`]
@@ -43,12 +45,13 @@ use serde::{Deserialize, Serialize};
 
 pub use baselines::{sampled_cells, GaussianProcess, Knn};
 pub use estimate::{
-    Estimate, EstimateError, Estimator, EstimatorKind, KeepMeasured, Miopic, Symmetries,
+    Estimate, EstimateError, Estimator, EstimatorKind, KeepMeasured, KeepMeasuredChoice, Miopic,
+    Symmetries,
 };
 pub use hetpatrol_grid::{score, Scores};
 pub use miopic::{Measurement, MiopicMode, Observations};
 pub use node::{EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorOutput};
-pub use select::{shipped_model, shipped_model_path, EstimatorChoice};
+pub use select::{shipped_model, shipped_model_path, EstimatorChoice, ModelFleet};
 
 /// `estimator` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -63,17 +66,19 @@ pub struct EstimatorParams {
     /// Drones mark their whole square as visited (water cells), not only the centre.
     pub influence_drone_visited_map: bool,
     /// Which estimator publishes the estimate (see [`select`]): `auto` (the shipped
-    /// VAE-UNet for this fleet when the build has the `vae` feature and the file exists
-    /// under `models_dir`, else `miopic` with a warning), `miopic`, `knn` (the fallback
+    /// VAE-UNet for this fleet, the age-aware one where the world's truth drifts, when the
+    /// build has the `vae` feature and the file exists under `models_dir`, else `miopic`
+    /// with a warning), `miopic`, `knn` (the fallback
     /// without libtorch), `gp`, `vae` (the shipped model, an error if missing) or a path to
     /// a `.safetensors` model.
     pub estimator: EstimatorChoice,
     /// Where the shipped models are, relative to the current directory unless absolute.
     pub models_dir: String,
     /// Cells whose last value is an exact measurement keep it in the published estimate
-    /// ([`KeepMeasured`]); `false` publishes the estimator's own output everywhere (the
-    /// thesis's protocol for the VAE-UNet, and the better choice when the truth changes).
-    pub keep_measured: bool,
+    /// ([`KeepMeasured`]): `auto` (on a lake whose simulated truth does not change), `true`,
+    /// or `false`, the estimator's own output everywhere (the thesis's protocol for the
+    /// VAE-UNet, and the better choice when the truth changes; [`KeepMeasuredChoice`]).
+    pub keep_measured: KeepMeasuredChoice,
     /// Grid symmetries the VAE-UNet's estimate is averaged over ([`Symmetries`]): `none`,
     /// `flips` (4 passes) or `dihedral` (8). Other estimators ignore it.
     pub symmetries: Symmetries,
@@ -94,7 +99,7 @@ impl Default for EstimatorParams {
             influence_drone_visited_map: false,
             estimator: EstimatorChoice::Auto,
             models_dir: "models".to_owned(),
-            keep_measured: true,
+            keep_measured: KeepMeasuredChoice::Auto,
             symmetries: Symmetries::default(),
             estimate_period_s: 0.02,
             prior_samples: 10,

@@ -2,7 +2,7 @@
 //! and which cells hold an exact measurement (what a model's estimate must keep).
 use hetpatrol_grid::NoiseFilter;
 use hetpatrol_grid::{fisheye_sharp_centre, Disk, GridMap, Square, VisitedMask};
-use hetpatrol_protocol::{SampleReport, SnapshotReport};
+use hetpatrol_protocol::{SampleReport, SnapshotReport, Stamp};
 use serde::{Deserialize, Serialize};
 
 /// How an ASV sample is written into the miopic map.
@@ -79,6 +79,9 @@ pub struct Observations {
     exact: Vec<bool>,
     /// The key of the write each cell holds.
     keys: Vec<WriteKey>,
+    /// The newest stamp of any report taken in (nanoseconds), the reference of
+    /// [`Observations::freshness`]; `i64::MIN` before the first.
+    newest: i64,
     visited: VisitedMask,
     mode: MiopicMode,
     disk: Disk,
@@ -101,6 +104,7 @@ impl Observations {
             miopic: vec![0.0; n],
             exact: vec![false; n],
             keys: vec![NEVER; n],
+            newest: i64::MIN,
             visited: VisitedMask::new(map, drone_visited_square.then_some(square)),
             mode,
             disk,
@@ -113,6 +117,7 @@ impl Observations {
         self.miopic.fill(0.0);
         self.exact.fill(false);
         self.keys.fill(NEVER);
+        self.newest = i64::MIN;
         self.visited.clear();
     }
 
@@ -133,6 +138,7 @@ impl Observations {
             sample,
         } = *report;
         let (t, a) = (stamp.nanos(), agent.index);
+        self.newest = self.newest.max(t);
         if self.mode == MiopicMode::Miopic {
             let key = (t, RANK_DISK, a, sequence);
             for i in self.disk.water_indices(map, sample.cell) {
@@ -160,6 +166,7 @@ impl Observations {
             report.agent.index,
             report.sequence,
         );
+        self.newest = self.newest.max(key.0);
         for k in 0..p.values.len() {
             if let Some(i) = map.index(p.cell(k)) {
                 self.write(i, key, p.values[k], kind.is_exact(p.side, k));
@@ -177,6 +184,32 @@ impl Observations {
             *v = hetpatrol_grid::uint8::round_trip(*v);
         }
         q
+    }
+
+    /// How recent each cell's last value is, row-major: `exp(−age / time_s)`, where `age` is
+    /// the seconds from the cell's measurement to the newest stamp taken in, and 0 for a
+    /// cell never measured. 1 is "measured at the newest stamp".
+    ///
+    /// The reference is the newest data, not a clock: an estimate stays a pure function of
+    /// the reports it was given, so the headless bus, the DDS node and a replay agree, and a
+    /// real vehicle's stamps need no clock shared with the estimator.
+    pub fn freshness(&self, time_s: f64, out: &mut Vec<f32>) {
+        out.clear();
+        let newest = self.newest;
+        out.extend(self.keys.iter().map(|k| {
+            if k.0 == i64::MIN {
+                0.0
+            } else {
+                // i128: stamps span the whole i64 range, so the difference may not fit i64.
+                let age_s = (i128::from(newest) - i128::from(k.0)) as f64 * 1e-9;
+                (-age_s.max(0.0) / time_s).exp() as f32
+            }
+        }));
+    }
+
+    /// The newest stamp taken in, if any.
+    pub fn newest(&self) -> Option<Stamp> {
+        (self.newest != i64::MIN).then(|| Stamp::from_nanos(self.newest))
     }
 
     /// The miopic map, row-major.
@@ -209,7 +242,7 @@ impl Observations {
 mod tests {
     use super::*;
     use hetpatrol_grid::{Cell, NoiseKind, Patch, Sample};
-    use hetpatrol_protocol::{AgentId, Stamp};
+    use hetpatrol_protocol::AgentId;
 
     fn obs(mode: MiopicMode, square_visited: bool) -> (GridMap, Observations) {
         let map =
@@ -265,6 +298,38 @@ mod tests {
         assert_eq!(exact, [30, 31, 32, 39, 40, 41, 48, 49, 50]);
         let all_blurred = Measurement::SharpCentre { inner: 8 };
         assert!((0..81).all(|k| !all_blurred.is_exact(9, k)));
+    }
+
+    #[test]
+    fn freshness_counts_from_the_newest_report() {
+        let (map, mut o) = obs(MiopicMode::None, false);
+        let mut f = Vec::new();
+        o.freshness(100.0, &mut f);
+        assert!(f.iter().all(|&v| v == 0.0), "nothing measured yet");
+        assert_eq!(o.newest(), None);
+        let s = 1_000_000_000;
+        o.ingest_sample(&map, &sample(0, 0, 50 * s, Cell::new(0, 0), 0.5));
+        o.ingest_sample(&map, &sample(1, 0, 250 * s, Cell::new(3, 4), 0.5));
+        // A late report of an older measurement moves neither the reference nor a newer cell.
+        o.ingest_sample(&map, &sample(0, 1, 150 * s, Cell::new(3, 4), 0.2));
+        o.freshness(100.0, &mut f);
+        assert_eq!(o.newest(), Some(Stamp::from_nanos(250 * s)));
+        // 200 s old at τ = 100 s: e^-2; measured at the reference: 1.
+        assert!((f[0] - (-2.0f32).exp()).abs() < 1e-6, "{}", f[0]);
+        assert_eq!(f[3 * 5 + 4], 1.0);
+        assert_eq!(f.iter().filter(|&&v| v > 0.0).count(), 2);
+        // A snapshot at 300 s refreshes its 3×3 square and ages everything else by 50 s.
+        o.ingest_snapshot(
+            &map,
+            &snapshot(0, 300 * s, Cell::new(1, 1), 0.4),
+            Measurement::Exact,
+        );
+        o.freshness(100.0, &mut f);
+        assert_eq!(f[0], 1.0);
+        assert!((f[3 * 5 + 4] - (-0.5f32).exp()).abs() < 1e-6);
+        o.reset();
+        o.freshness(100.0, &mut f);
+        assert!(f.iter().all(|&v| v == 0.0));
     }
 
     #[test]

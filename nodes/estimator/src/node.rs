@@ -34,6 +34,9 @@ pub struct EstimatorConfig {
     /// How far a stamp may be ahead of the newest known time (the last state in lockstep,
     /// the clock otherwise) before it is refused as `future`, seconds.
     pub horizon_s: f64,
+    /// How much further ahead a report is held until the clock covers it, seconds
+    /// ([`hetpatrol_protocol::data_wait_s`]: 0 in lockstep).
+    pub wait_s: f64,
 }
 
 /// What the estimator takes in.
@@ -121,7 +124,7 @@ impl EstimatorNode {
             obs,
             estimator,
             intake: Intake::new(),
-            gate: TimeGate::for_data(cfg.horizon_s, cfg.lockstep),
+            gate: TimeGate::waiting(cfg.horizon_s, cfg.wait_s),
             last_estimate: None,
             dirty: true,
             errors: 0,
@@ -371,6 +374,7 @@ mod tests {
                 lockstep,
                 period_s: 1.0,
                 horizon_s,
+                wait_s: hetpatrol_protocol::data_wait_s(lockstep, 1.0),
             },
         )
     }

@@ -67,9 +67,13 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let obs = params
         .observations(&map)
         .map_err(|e| Error::Setup(e.to_string()))?;
-    let drones = (roster.drones > 0).then_some(drone.noise);
+    let fleet = select::ModelFleet {
+        drones: (roster.drones > 0).then_some(drone.noise),
+        changing_lake: world.ground_truth.changes(),
+        drifting_lake: world.ground_truth.dynamic,
+    };
     let (estimator, fallback) =
-        select::build(&params, drones).map_err(|e| Error::Setup(e.to_string()))?;
+        select::build(&params, fleet).map_err(|e| Error::Setup(e.to_string()))?;
     if let Some(why) = &fallback {
         tracing::warn!("{why}");
     }
@@ -90,6 +94,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             } else {
                 5.0 + params.estimate_period_s
             },
+            wait_s: hetpatrol_protocol::data_wait_s(lockstep, world.pace(setup.use_sim_time())),
         },
     );
 

@@ -2,15 +2,16 @@
 //!
 //! | `estimator` | what runs |
 //! |---|---|
-//! | `auto` (default) | the shipped VAE-UNet for this fleet (`<models_dir>/<shipped_model>`) when the build has the `vae` feature and the file exists, else `miopic` (with a warning saying why) |
+//! | `auto` (default) | the shipped VAE-UNet for this fleet and lake (`<models_dir>/<shipped_model>`; the age-aware one where the world's truth drifts) when the build has the `vae` feature and the file exists, else `miopic` (with a warning saying why) |
 //! | `miopic` | the miopic map itself |
 //! | `knn` | the KNN baseline: the fallback without libtorch |
 //! | `gp` | the Gaussian-process baseline |
 //! | `vae` | the shipped VAE-UNet for this fleet; an error if it is missing |
 //! | `path/to/model.safetensors` | that VAE-UNet weights file |
 //!
-//! The fleet is described by its drones' camera: `None` for an ASV-only fleet, else the
-//! noise filter ([`shipped_model`] picks the file from it).
+//! The mission is described by its drones' camera (`None` for an ASV-only fleet, else the
+//! noise filter) and by whether its lake changes ([`ModelFleet`]); [`shipped_model`] picks
+//! the file from them.
 use std::fmt;
 use std::path::{Path, PathBuf};
 
@@ -86,22 +87,52 @@ impl<'de> Deserialize<'de> for EstimatorChoice {
     }
 }
 
-/// The shipped model's file name (under `models/`) for a fleet: `nodrone` without drones,
-/// else by the drones' noise filter. The shipped FishEyeNoise model was trained with
-/// drone-visited squares (`influence_drone_visited_map: true`), the others without, as in
-/// the thesis. The one table of shipped model names: training names its output after it.
-pub fn shipped_model(drones: Option<NoiseKind>) -> &'static str {
-    match drones {
-        None => "nodrone.safetensors",
-        Some(NoiseKind::NoNoise) => "nonoise.safetensors",
-        Some(NoiseKind::FishEye) => "fisheye.safetensors",
-        Some(NoiseKind::Mean) => "mean.safetensors",
+/// What the table of shipped models asks of a mission.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ModelFleet {
+    /// The drones' noise filter; `None` for an ASV-only fleet.
+    pub drones: Option<NoiseKind>,
+    /// The ground truth changes during the mission (drifting peaks, or peaks that come and
+    /// go): measurements go stale, so they are not kept over the estimate
+    /// ([`KeepMeasuredChoice::Auto`](crate::KeepMeasuredChoice)), and an age-aware model reads
+    /// how old each one is.
+    pub changing_lake: bool,
+    /// The truth's peaks drift all the time: the age-aware model serves such a lake better
+    /// than the static one (peaks that only come and go now and then are better left to
+    /// the static model; see the README's "Lakes that change").
+    pub drifting_lake: bool,
+}
+
+impl ModelFleet {
+    /// A fleet on a lake that does not change.
+    pub fn of(drones: Option<NoiseKind>) -> ModelFleet {
+        ModelFleet {
+            drones,
+            changing_lake: false,
+            drifting_lake: false,
+        }
+    }
+}
+
+/// The shipped model's file name (under `models/`) for a mission: `nodrone` without drones,
+/// else by the drones' noise filter; on a drifting lake, the age-aware `nonoise_dynamic`
+/// for the NoNoise fleet (the other fleets have no age-aware model and keep theirs). The
+/// shipped FishEyeNoise model was trained with drone-visited squares
+/// (`influence_drone_visited_map: true`), the others without, as in the thesis. The one
+/// table of shipped model names: training names its output after it.
+pub fn shipped_model(fleet: ModelFleet) -> &'static str {
+    match (fleet.drones, fleet.drifting_lake) {
+        (None, _) => "nodrone.safetensors",
+        (Some(NoiseKind::NoNoise), false) => "nonoise.safetensors",
+        (Some(NoiseKind::NoNoise), true) => "nonoise_dynamic.safetensors",
+        (Some(NoiseKind::FishEye), _) => "fisheye.safetensors",
+        (Some(NoiseKind::Mean), _) => "mean.safetensors",
     }
 }
 
 /// [`shipped_model`] under `models_dir`.
-pub fn shipped_model_path(models_dir: &Path, drones: Option<NoiseKind>) -> PathBuf {
-    models_dir.join(shipped_model(drones))
+pub fn shipped_model_path(models_dir: &Path, fleet: ModelFleet) -> PathBuf {
+    models_dir.join(shipped_model(fleet))
 }
 
 /// The estimator picked, before it is built.
@@ -137,13 +168,12 @@ pub enum SelectError {
     },
 }
 
-/// Picks the estimator for `params` and the fleet's drones, with the `vae` feature of this
-/// build.
+/// Picks the estimator for `params` and the mission, with the `vae` feature of this build.
 ///
 /// # Errors
 /// See [`SelectError`].
-pub fn choose(params: &EstimatorParams, drones: Option<NoiseKind>) -> Result<Choice, SelectError> {
-    choose_with(params, drones, cfg!(feature = "vae"))
+pub fn choose(params: &EstimatorParams, fleet: ModelFleet) -> Result<Choice, SelectError> {
+    choose_with(params, fleet, cfg!(feature = "vae"))
 }
 
 /// [`choose`] as if the build had (`vae`) or lacked the `vae` feature.
@@ -152,7 +182,7 @@ pub fn choose(params: &EstimatorParams, drones: Option<NoiseKind>) -> Result<Cho
 /// See [`SelectError`].
 pub fn choose_with(
     params: &EstimatorParams,
-    drones: Option<NoiseKind>,
+    fleet: ModelFleet,
     vae: bool,
 ) -> Result<Choice, SelectError> {
     let dir = Path::new(&params.models_dir);
@@ -174,7 +204,7 @@ pub fn choose_with(
     };
     match &params.estimator {
         EstimatorChoice::Auto => {
-            let path = shipped_model_path(dir, drones);
+            let path = shipped_model_path(dir, fleet);
             let why = if !vae {
                 "this build lacks the `vae` feature".to_owned()
             } else if path.is_file() {
@@ -189,7 +219,7 @@ pub fn choose_with(
                 )),
             })
         }
-        EstimatorChoice::Vae => model(shipped_model_path(dir, drones), "vae"),
+        EstimatorChoice::Vae => model(shipped_model_path(dir, fleet), "vae"),
         EstimatorChoice::File(path) => model(path.clone(), &path.display().to_string()),
         EstimatorChoice::Miopic => Ok(plain(EstimatorKind::Miopic)),
         EstimatorChoice::Knn => Ok(plain(EstimatorKind::Knn)),
@@ -205,15 +235,16 @@ pub fn choose_with(
 /// See [`SelectError`]; a file that fails to load is [`SelectError::Corrupt`].
 pub fn build(
     params: &EstimatorParams,
-    drones: Option<NoiseKind>,
+    fleet: ModelFleet,
 ) -> Result<(Box<dyn Estimator>, Option<String>), SelectError> {
-    let choice = choose(params, drones)?;
+    let choice = choose(params, fleet)?;
     let est = choice
         .kind
         .build(
-            params.keep_measured,
+            params.keep_measured.keeps(fleet.changing_lake),
             params.symmetries,
             params.prior_samples,
+            fleet.changing_lake,
         )
         .map_err(|e| match &choice.kind {
             EstimatorKind::Vae(path) => SelectError::Corrupt {
@@ -229,6 +260,7 @@ pub fn build(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::KeepMeasuredChoice;
     use hetpatrol_params::Validate;
 
     fn params(estimator: &str, models_dir: &str) -> EstimatorParams {
@@ -239,7 +271,11 @@ mod tests {
         }
     }
 
-    const NONOISE: Option<NoiseKind> = Some(NoiseKind::NoNoise);
+    const NONOISE: ModelFleet = ModelFleet {
+        drones: Some(NoiseKind::NoNoise),
+        changing_lake: false,
+        drifting_lake: false,
+    };
 
     #[test]
     fn defaults_are_auto_and_models() {
@@ -282,20 +318,57 @@ mod tests {
         assert_eq!(e.name(), "knn+measured");
         assert!(warn.is_none());
         let raw = EstimatorParams {
-            keep_measured: false,
+            keep_measured: KeepMeasuredChoice::Never,
             ..params("knn", "models")
         };
         assert_eq!(build(&raw, NONOISE).unwrap().0.name(), "knn");
+        // `auto` keeps the measurements on a static lake only.
+        let changing = ModelFleet {
+            changing_lake: true,
+            drifting_lake: false,
+            ..NONOISE
+        };
+        let (e, _) = build(&params("knn", "models"), changing).unwrap();
+        assert_eq!(e.name(), "knn");
+        let kept = EstimatorParams {
+            keep_measured: KeepMeasuredChoice::Always,
+            ..params("knn", "models")
+        };
+        assert_eq!(build(&kept, changing).unwrap().0.name(), "knn+measured");
         let (e, _) = build(&params("miopic", "models"), NONOISE).unwrap();
         assert_eq!(e.name(), "miopic", "the miopic map is never wrapped");
     }
 
     #[test]
     fn one_table_of_shipped_models() {
-        assert_eq!(shipped_model(None), "nodrone.safetensors");
+        assert_eq!(shipped_model(ModelFleet::of(None)), "nodrone.safetensors");
         for k in NoiseKind::ALL {
-            assert_eq!(shipped_model(Some(k)), format!("{}.safetensors", k.name()));
+            assert_eq!(
+                shipped_model(ModelFleet::of(Some(k))),
+                format!("{}.safetensors", k.name())
+            );
         }
+        let drifting = |drones| ModelFleet {
+            drones,
+            changing_lake: true,
+            drifting_lake: true,
+        };
+        assert_eq!(
+            shipped_model(drifting(Some(NoiseKind::NoNoise))),
+            "nonoise_dynamic.safetensors"
+        );
+        // Peaks that only come and go: the static model.
+        let peaks = ModelFleet {
+            drifting_lake: false,
+            ..drifting(Some(NoiseKind::NoNoise))
+        };
+        assert_eq!(shipped_model(peaks), "nonoise.safetensors");
+        // Fleets without an age-aware model keep their own.
+        assert_eq!(shipped_model(drifting(None)), "nodrone.safetensors");
+        assert_eq!(
+            shipped_model(drifting(Some(NoiseKind::Mean))),
+            "mean.safetensors"
+        );
     }
 
     #[test]
@@ -310,7 +383,7 @@ mod tests {
         assert_eq!(c.kind, EstimatorKind::Miopic);
         assert!(c.fallback.unwrap().contains("nonoise.safetensors"));
         std::fs::write(dir.join("nodrone.safetensors"), b"x").unwrap();
-        let c = choose_with(&params("auto", &d), None, true).unwrap();
+        let c = choose_with(&params("auto", &d), ModelFleet::of(None), true).unwrap();
         assert_eq!(c.kind, EstimatorKind::Vae(dir.join("nodrone.safetensors")));
         assert_eq!(c.fallback, None);
         std::fs::remove_dir_all(&dir).unwrap();
@@ -318,7 +391,7 @@ mod tests {
 
     #[test]
     fn vae_and_paths_are_errors_naming_the_file_and_the_fix() {
-        let f = Some(NoiseKind::Mean);
+        let f = ModelFleet::of(Some(NoiseKind::Mean));
         let e = choose_with(&params("/nonexistent/model.safetensors", "models"), f, true)
             .unwrap_err()
             .to_string();

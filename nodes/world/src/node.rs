@@ -230,7 +230,7 @@ impl WorldNode {
         if sim_asvs.is_empty() {
             world.set_online(Agent::Asv(0), false);
         }
-        let truth_changes = params.ground_truth.dynamic || params.ground_truth.peak_change > 0;
+        let truth_changes = params.ground_truth.changes();
         let node = WorldNode {
             kin: params.kinematics(),
             timeout_s: params.vehicle_timeout_s,

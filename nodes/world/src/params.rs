@@ -138,6 +138,16 @@ impl WorldParams {
         }
     }
 
+    /// Sim seconds per wall second of a run: `real_time_factor` in sim time (0: as fast as
+    /// a lockstep fleet answers), 1 in wall time.
+    pub fn pace(&self, use_sim_time: bool) -> f64 {
+        if use_sim_time {
+            self.real_time_factor
+        } else {
+            1.0
+        }
+    }
+
     /// The vehicle speeds and the cell size.
     pub fn kinematics(&self) -> Kinematics {
         Kinematics {

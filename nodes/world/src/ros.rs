@@ -65,7 +65,7 @@ pub fn config(setup: &NodeSetup, params: &WorldParams, clock: &WallClock) -> Wor
                 epoch: clock.epoch(),
             }
         },
-        rtf: if sim { params.real_time_factor } else { 1.0 },
+        rtf: params.pace(sim),
         max_events: (params.max_events > 0).then_some(params.max_events),
         max_sim_time_s: (params.duration_s > 0.0).then_some(params.duration_s),
         wait_for_estimate: true,

@@ -43,6 +43,11 @@ impl Default for ShekelParams {
 }
 
 impl ShekelParams {
+    /// Whether the truth changes during an episode (drift, or peaks that come and go).
+    pub fn changes(&self) -> bool {
+        self.dynamic || self.peak_change > 0
+    }
+
     /// Range checks, naming parameters under `ground_truth.`.
     pub fn validate(&self) -> Result<(), Invalid> {
         if !(1..=64).contains(&self.max_peaks) {

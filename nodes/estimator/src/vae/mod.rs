@@ -26,7 +26,9 @@ pub mod model;
 use std::path::{Path, PathBuf};
 
 pub use loss::{kl_divergence, masked_mse, vae_loss, LossTerms, LossWeights, Vgg16Features};
-pub use model::{trainable_parameters, Gaussian, Imagined, ModelConfig, VaeOutput, VaeUnet};
+pub use model::{
+    trainable_parameters, Gaussian, Imagined, ModelConfig, VaeOutput, VaeUnet, FRESHNESS_TIME_S,
+};
 /// The tch version this module is built with, re-exported so dependents need no own dep.
 pub use tch;
 
@@ -62,7 +64,8 @@ pub enum VaeError {
     },
 }
 
-/// Reads the model's scale from its weights: the first conv has `64 / scale` filters.
+/// Reads the model's configuration from its weights: the first conv has `64 / scale`
+/// filters and takes 2 inputs, or 3 with the freshness channel.
 pub fn scale_of(path: &Path) -> Result<ModelConfig, VaeError> {
     let err = |why: String| VaeError::Weights {
         path: path.to_owned(),
@@ -77,11 +80,23 @@ pub fn scale_of(path: &Path) -> Result<ModelConfig, VaeError> {
         .iter()
         .find(|(n, _)| n == "inc.double_conv.0.weight")
         .ok_or_else(|| err("no tensor inc.double_conv.0.weight: not a VAE-UNet".into()))?;
-    let base = first.1.size()[0];
+    let (base, inputs) = match first.1.size()[..] {
+        [b, i, _, _] => (b, i),
+        ref s => return Err(err(format!("first conv has shape {s:?}"))),
+    };
     if base == 0 || 64 % base != 0 {
         return Err(err(format!("first conv has {base} filters")));
     }
-    ModelConfig::new(64 / base)
+    let freshness = match inputs {
+        2 => false,
+        3 => true,
+        n => {
+            return Err(err(format!(
+                "first conv takes {n} inputs; a VAE-UNet takes 2 (visited, miopic) or 3 (and freshness)"
+            )))
+        }
+    };
+    Ok(ModelConfig::new(64 / base)?.with_freshness(freshness))
 }
 
 /// A network with its variables.
@@ -107,7 +122,84 @@ impl Network {
         let mut n = Network::new(&cfg, device);
         n.vs.load(path).map_err(|e| VaeError::Weights {
             path: path.to_owned(),
-            why: format!("does not fit a scale-{} VAE-UNet ({e})", cfg.scale),
+            why: format!(
+                "does not fit a scale-{} VAE-UNet with {} inputs ({e})",
+                cfg.scale,
+                cfg.inputs()
+            ),
+        })?;
+        Ok(n)
+    }
+
+    /// A network of configuration `cfg` started from the weights in `path`, which may lack
+    /// the freshness channel `cfg` has: that channel's input weights start at zero, so the
+    /// new network computes exactly what the file's model computed until training teaches
+    /// it to read the channel (an age-aware model fine-tuned from a static one).
+    pub fn widened_from(
+        path: &Path,
+        cfg: &ModelConfig,
+        device: Device,
+    ) -> Result<Network, VaeError> {
+        let err = |why: String| VaeError::Weights {
+            path: path.to_owned(),
+            why,
+        };
+        let from = scale_of(path)?;
+        if from.scale != cfg.scale || (from.freshness && !cfg.freshness) {
+            return Err(err(format!(
+                "a scale-{} model with {} inputs cannot start a scale-{} model with {} inputs",
+                from.scale,
+                from.inputs(),
+                cfg.scale,
+                cfg.inputs()
+            )));
+        }
+        let named: std::collections::HashMap<String, Tensor> = Tensor::read_safetensors(path)
+            .map_err(|e| err(format!("not a readable safetensors file ({e})")))?
+            .into_iter()
+            .collect();
+        let n = Network::new(cfg, device);
+        // The old input channels of each first conv, and where they go in the new one: the
+        // observations keep their places, freshness comes after them, and the posterior's
+        // truth channel moves one on.
+        let old = from.inputs();
+        let remap: &[(&str, &[(i64, i64)])] = &[
+            ("inc.double_conv.0.weight", &[(0, 0), (1, 1)]),
+            ("prior_encoder.encoder.0.weight", &[(0, 0), (1, 1)]),
+            (
+                "posterior_encoder.encoder.0.weight",
+                &[(0, 0), (1, 1), (old, cfg.inputs())],
+            ),
+        ];
+        tch::no_grad(|| -> Result<(), VaeError> {
+            for (name, mut var) in n.vs.variables() {
+                if name == "freshness_time_s" && !named.contains_key(&name) {
+                    continue;
+                }
+                let src = named
+                    .get(&name)
+                    .ok_or_else(|| err(format!("has no tensor {name}")))?;
+                if src.size() == var.size() {
+                    var.copy_(src);
+                    continue;
+                }
+                let moves = remap
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, m)| *m)
+                    .ok_or_else(|| {
+                        err(format!(
+                            "tensor {name} has shape {:?}, the network {:?}",
+                            src.size(),
+                            var.size()
+                        ))
+                    })?;
+                let _ = var.zero_();
+                for &(a, b) in moves {
+                    var.narrow(1, b, 1).copy_(&src.narrow(1, a, 1));
+                }
+            }
+            Ok(())
         })?;
         Ok(n)
     }
@@ -121,18 +213,47 @@ impl Network {
     }
 }
 
-/// The two input channels `(1, 2, H, W)` of `obs`: visited mask (0/1) and miopic map.
-pub fn input_tensor(obs: &Observations) -> Tensor {
+/// The input channels of `obs` for a network of configuration `cfg`, row-major, channel
+/// after channel: the visited mask (0/1), the miopic map and, for an age-aware model, the
+/// freshness at `freshness_time_s` (the value in the model's weights). Training and the
+/// estimator both build their inputs here, so the two cannot drift apart.
+pub fn input_channels(obs: &Observations, cfg: &ModelConfig, freshness_time_s: f64) -> Vec<f32> {
     let (h, w) = obs.shape();
-    let visited: Vec<f32> = obs
-        .visited()
-        .as_slice()
-        .iter()
-        .map(|&v| f32::from(u8::from(v)))
-        .collect();
-    let mut data = visited;
+    let mut data = Vec::with_capacity(cfg.inputs() as usize * h * w);
+    data.extend(
+        obs.visited()
+            .as_slice()
+            .iter()
+            .map(|&v| f32::from(u8::from(v))),
+    );
     data.extend_from_slice(obs.miopic());
-    Tensor::from_slice(&data).view([1, 2, h as i64, w as i64])
+    if cfg.freshness {
+        let mut f = Vec::new();
+        obs.freshness(freshness_time_s, &mut f);
+        data.extend_from_slice(&f);
+    }
+    data
+}
+
+/// The freshness time constant a model is fed with: its own on a lake that changes, and
+/// infinity on one that does not, where no measurement grows stale (every measured cell
+/// reads 1). Training feeds static truths the same way, so the age-aware model learns that
+/// a fresh value is a reliable one, and on a static lake reads every value so.
+pub fn freshness_time_s(net: &VaeUnet, changing_lake: bool) -> f64 {
+    if changing_lake {
+        net.freshness_time_s().unwrap_or(model::FRESHNESS_TIME_S)
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The input tensor `(1, C, H, W)` of `obs` for `net` ([`input_channels`]) on a lake that
+/// changes or not ([`freshness_time_s`]).
+pub fn input_tensor(obs: &Observations, net: &VaeUnet, changing_lake: bool) -> Tensor {
+    let (h, w) = obs.shape();
+    let cfg = net.config();
+    let tau = freshness_time_s(net, changing_lake);
+    Tensor::from_slice(&input_channels(obs, &cfg, tau)).view([1, cfg.inputs(), h as i64, w as i64])
 }
 
 /// The water mask `(1, 1, H, W)` as 0/1 floats.
@@ -156,6 +277,9 @@ pub struct VaeEstimator {
     pub samples: i64,
     /// Grid symmetries the estimate is averaged over.
     pub symmetries: Symmetries,
+    /// The lake's truth changes: an age-aware model reads how old each value is (see
+    /// [`freshness_time_s`]). Ignored by a two-input model.
+    pub changing_lake: bool,
     name: String,
     /// The last map's water mask and its tensor: rebuilt when the lake changes, not only
     /// its shape (two lakes of one size differ).
@@ -172,6 +296,7 @@ impl VaeEstimator {
             network,
             samples: 10,
             symmetries: Symmetries::default(),
+            changing_lake: false,
             name: format!("vae:{}", path.display()),
             mask: None,
             noise: Vec::new(),
@@ -184,6 +309,7 @@ impl VaeEstimator {
             network,
             samples: 10,
             symmetries: Symmetries::default(),
+            changing_lake: false,
             name: name.to_owned(),
             mask: None,
             noise: Vec::new(),
@@ -241,7 +367,7 @@ impl VaeEstimator {
             }
         };
         let device = self.network.vs.device();
-        let x = input_tensor(obs).to_device(device);
+        let x = input_tensor(obs, &self.network.net, self.changing_lake).to_device(device);
         let mask = mask.to_device(device);
         let (n, c) = (self.samples, self.network.net.latent_channels());
         let (h, w) = (h as i64, w as i64);

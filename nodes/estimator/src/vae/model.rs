@@ -15,13 +15,28 @@ use super::VaeError;
 pub struct ModelConfig {
     /// Channel divisor: 1, 2, 4, 8, 16, 32 or 64.
     pub scale: i64,
+    /// A third input channel says how recent each cell's value is
+    /// ([`Observations::freshness`](crate::Observations::freshness) at
+    /// [`FRESHNESS_TIME_S`]): the age-aware model for lakes that change. The thesis's
+    /// network has two inputs (visited mask, miopic map).
+    #[serde(default)]
+    pub freshness: bool,
 }
 
 impl Default for ModelConfig {
     fn default() -> Self {
-        ModelConfig { scale: 2 }
+        ModelConfig {
+            scale: 2,
+            freshness: false,
+        }
     }
 }
+
+/// The time constant of the freshness channel, seconds: `exp(−age / 1800 s)`. Half an hour
+/// is some ten fleet events, about as long as a drifting Shekel peak stays where it was
+/// measured; a sample an hour and a half old reads 0.05. A model stores the value it was
+/// trained with (tensor `freshness_time_s`), and that value is what it is fed with.
+pub const FRESHNESS_TIME_S: f64 = 1800.0;
 
 impl ModelConfig {
     /// Checks the scale.
@@ -29,7 +44,24 @@ impl ModelConfig {
         if !(1..=64).contains(&scale) || 64 % scale != 0 {
             return Err(VaeError::Scale(scale));
         }
-        Ok(ModelConfig { scale })
+        Ok(ModelConfig {
+            scale,
+            freshness: false,
+        })
+    }
+
+    /// This configuration with (or without) the freshness channel.
+    pub fn with_freshness(self, freshness: bool) -> ModelConfig {
+        ModelConfig { freshness, ..self }
+    }
+
+    /// Observation channels the network takes: 2, or 3 with freshness.
+    pub fn inputs(&self) -> i64 {
+        if self.freshness {
+            3
+        } else {
+            2
+        }
     }
 
     /// Channels of the first level (and of the latent).
@@ -241,6 +273,8 @@ pub struct VaeUnet {
     outc: nn::Conv2D,
     prior: LatentEncoder,
     posterior: LatentEncoder,
+    /// The freshness time constant the model was trained with (not trained itself).
+    freshness_time_s: Option<Tensor>,
 }
 
 impl VaeUnet {
@@ -260,20 +294,35 @@ impl VaeUnet {
         let ups = (1..5)
             .map(|k| Up::new(&(p / format!("up{k}")), ch[5 - k], ch[4 - k]))
             .collect();
+        let inputs = cfg.inputs();
+        let freshness_time_s = cfg.freshness.then(|| {
+            let t = p.zeros_no_train("freshness_time_s", &[1]);
+            tch::no_grad(|| {
+                let _ = t.shallow_clone().fill_(FRESHNESS_TIME_S);
+            });
+            t
+        });
         VaeUnet {
             cfg: *cfg,
-            inc: DoubleConv::new(&(p / "inc"), 2, b),
+            inc: DoubleConv::new(&(p / "inc"), inputs, b),
             downs,
             ups,
             outc: nn::conv2d(p / "outc" / "conv", b, 1, 1, Default::default()),
-            prior: LatentEncoder::new(&(p / "prior_encoder"), 2, b),
-            posterior: LatentEncoder::new(&(p / "posterior_encoder"), 3, b),
+            prior: LatentEncoder::new(&(p / "prior_encoder"), inputs, b),
+            posterior: LatentEncoder::new(&(p / "posterior_encoder"), inputs + 1, b),
+            freshness_time_s,
         }
     }
 
     /// The configuration.
     pub fn config(&self) -> ModelConfig {
         self.cfg
+    }
+
+    /// The freshness channel's time constant in seconds (the value in the weights), for a
+    /// model with that channel.
+    pub fn freshness_time_s(&self) -> Option<f64> {
+        self.freshness_time_s.as_ref().map(|t| t.double_value(&[0]))
     }
 
     /// UNet features before the output conv, `(B, base, H, W)`.
@@ -295,7 +344,8 @@ impl VaeUnet {
         self.outc.forward(&(features + z)).sigmoid() * mask
     }
 
-    /// Forward pass. `obs` is `(B, 2, H, W)` (visited mask, miopic map), `mask` the water
+    /// Forward pass. `obs` is `(B, 2, H, W)` (visited mask, miopic map; a third channel,
+    /// freshness, for a model with it), `mask` the water
     /// mask broadcastable to `(B, 1, H, W)`, `truth` the ground truth `(B, 1, H, W)` when
     /// training (the prediction then uses a posterior sample).
     pub fn forward_t(

@@ -119,6 +119,61 @@ fn save_load_round_trip_is_bit_exact() {
 }
 
 #[test]
+fn a_widened_model_computes_what_its_source_did_whatever_the_freshness() {
+    let _rng = setup();
+    let cfg = ModelConfig::new(16).expect("valid");
+    let a = Network::new(&cfg, Device::Cpu);
+    // A training step, so BN statistics and weights are not the initial ones.
+    let (h, w) = (33, 21);
+    let obs = Tensor::rand([4, 2, h, w], (Kind::Float, Device::Cpu));
+    let gt = Tensor::rand([4, 1, h, w], (Kind::Float, Device::Cpu));
+    let mask = Tensor::ones([1, 1, h, w], (Kind::Float, Device::Cpu));
+    let mut opt = nn::OptimizerConfig::build(nn::Adam::default(), &a.vs, 1e-3).expect("adam");
+    let out = a.net.forward_t(&obs, Some(&gt), &mask, true);
+    opt.backward_step(&vae_loss(&out, &gt, &mask, &LossWeights::default(), None).total);
+    let path = tmp("widen.safetensors");
+    a.save(&path).expect("save");
+    let wide_cfg = cfg.with_freshness(true);
+    let b = Network::widened_from(&path, &wide_cfg, Device::Cpu).expect("widen");
+    assert_eq!(b.net.config().inputs(), 3);
+    assert_eq!(b.net.freshness_time_s(), Some(FRESHNESS_TIME_S));
+    // 2-input weights + 8·(3·3) zero weights per first conv of the backbone and the prior
+    // encoder, and as many for the posterior's.
+    let base = cfg.base();
+    assert_eq!(
+        trainable_parameters(&b.vs) - trainable_parameters(&a.vs),
+        3 * base * 9
+    );
+    let fresh = Tensor::rand([4, 1, h, w], (Kind::Float, Device::Cpu));
+    let wide_obs = Tensor::cat(&[&obs, &fresh], 1);
+    let eps = Tensor::randn([3, 4, base, h, w], (Kind::Float, Device::Cpu));
+    let x = a.net.imagine_with(&obs, &mask, &eps).mean;
+    let y = b.net.imagine_with(&wide_obs, &mask, &eps).mean;
+    assert!(x.allclose(&y, 1e-6, 1e-6, false), "the widened net differs");
+    // The posterior sees the truth in its new place.
+    let (pa, pb) = tch::no_grad(|| {
+        (
+            a.net.forward_t(&obs, Some(&gt), &mask, false).posterior,
+            b.net
+                .forward_t(&wide_obs, Some(&gt), &mask, false)
+                .posterior,
+        )
+    });
+    let (pa, pb) = (pa.expect("posterior"), pb.expect("posterior"));
+    assert!(pa.mu.allclose(&pb.mu, 1e-6, 1e-6, false));
+    // Saved and loaded again, the file says what it is.
+    let wide = tmp("wide.safetensors");
+    b.save(&wide).expect("save");
+    assert_eq!(scale_of(&wide).expect("config"), wide_cfg);
+    let c = Network::load(&wide, Device::Cpu).expect("load");
+    assert_eq!(c.net.freshness_time_s(), Some(FRESHNESS_TIME_S));
+    // A model with freshness cannot be narrowed back.
+    assert!(Network::widened_from(&wide, &cfg, Device::Cpu).is_err());
+    let _ = std::fs::remove_file(&path);
+    let _ = std::fs::remove_file(&wide);
+}
+
+#[test]
 fn missing_and_corrupt_weights_name_the_file() {
     let missing = tmp("nope.safetensors");
     let e = VaeEstimator::load(&missing)
