@@ -77,16 +77,6 @@ impl TestKind {
         gt.dynamic = dynamic;
         gt.peak_change = peak_change;
     }
-
-    /// The name `--test` takes.
-    pub fn name(self) -> &'static str {
-        match self {
-            TestKind::Static => "static",
-            TestKind::Peaks => "peaks",
-            TestKind::Dynamic => "dynamic",
-            TestKind::DynamicPeaks => "dynamic-peaks",
-        }
-    }
 }
 
 /// How estimates are made and scored.

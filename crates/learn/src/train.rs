@@ -17,8 +17,8 @@ use anyhow::{bail, ensure, Context, Result};
 use hetpatrol_estimator::vae::model::MIN_SIDE;
 use hetpatrol_estimator::vae::tch::{self, Device, Tensor};
 use hetpatrol_estimator::vae::{
-    input_channels, scale_of, trainable_parameters, vae_loss, LossWeights, ModelConfig, Network,
-    Vgg16Features, FRESHNESS_TIME_S,
+    scale_of, trainable_parameters, vae_loss, InputEncoding, LossWeights, ModelConfig, Network,
+    Vgg16Features,
 };
 use hetpatrol_estimator::{score, Scores};
 use hetpatrol_grid::{stream_seed, GridMap};
@@ -199,22 +199,6 @@ pub struct TrainState {
 /// Frames with the lake each was taken on.
 type Frames = Vec<(Frame, Arc<GridMap>)>;
 
-/// How a network's inputs are built from observations.
-#[derive(Clone, Copy, Debug)]
-struct Encoding {
-    cfg: ModelConfig,
-    freshness_time_s: f64,
-}
-
-impl Encoding {
-    fn of(net: &Network) -> Encoding {
-        Encoding {
-            cfg: net.net.config(),
-            freshness_time_s: net.net.freshness_time_s().unwrap_or(FRESHNESS_TIME_S),
-        }
-    }
-}
-
 /// Parses `--truths`.
 pub fn parse_truths(spec: &str) -> Result<Vec<TestKind>> {
     let mut out = Vec::new();
@@ -338,18 +322,12 @@ fn episode_frames(
     params: &FleetParams,
     seed: u64,
     steps: &[usize],
-    enc: Encoding,
+    enc: InputEncoding,
 ) -> Result<Vec<Frame>> {
     let loaded = LoadedMap::from_map(map, params.world.cell_size_m, "training lake")?;
     let (mut fleet, _) = HeadlessBus::with_miopic(loaded, params, seed)?;
     let mut out = Vec::with_capacity(steps.len());
-    // As the estimator feeds an age-aware model (`vae::freshness_time_s`): on a static
-    // truth nothing grows stale, and every measured cell reads fresh.
-    let tau = if params.world.ground_truth.changes() {
-        enc.freshness_time_s
-    } else {
-        f64::INFINITY
-    };
+    let changing_lake = params.world.ground_truth.changes();
     let last = steps.iter().copied().max().unwrap_or(0);
     let mut next = 0;
     for t in 0..=last {
@@ -357,7 +335,7 @@ fn episode_frames(
         while next < steps.len() && steps[next] == t {
             let obs = fleet.observations();
             out.push(Frame {
-                obs: input_channels(obs, &enc.cfg, tau),
+                obs: enc.channels(obs, changing_lake),
                 truth: fleet.world().truth().values().to_vec(),
             });
             next += 1;
@@ -420,7 +398,7 @@ fn generate_batch(
     first_seed: u64,
     episodes: usize,
     per_episode: usize,
-    enc: Encoding,
+    enc: InputEncoding,
 ) -> Result<Vec<(Frame, Arc<GridMap>)>> {
     let size = random_lake_size(stream_seed(first_seed, "lake-size", 0), shape);
     let params = &with_truth(params, truth);
@@ -454,7 +432,7 @@ fn validation_set(
     truths: &[TestKind],
     params: &FleetParams,
     episodes: usize,
-    enc: Encoding,
+    enc: InputEncoding,
 ) -> Result<Vec<Batch>> {
     (0..episodes)
         .into_par_iter()
@@ -826,7 +804,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         },
     };
     state.scale = network.net.config().scale;
-    let enc = Encoding::of(&network);
+    let enc = InputEncoding::of(&network.net);
     ensure!(
         !(a.dataset.is_some() && enc.cfg.freshness),
         "--dataset: NPY frames hold two channels (visited, miopic) and no measurement times, so they cannot train a model with the freshness channel"
@@ -1263,9 +1241,10 @@ pub fn plot_loss_curve(csv: &Path, png: &Path, name: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hetpatrol_estimator::vae::FRESHNESS_TIME_S;
 
-    fn two_inputs() -> Encoding {
-        Encoding {
+    fn two_inputs() -> InputEncoding {
+        InputEncoding {
             cfg: ModelConfig::new(8).expect("valid"),
             freshness_time_s: FRESHNESS_TIME_S,
         }
@@ -1276,10 +1255,10 @@ mod tests {
         let truths = parse_truths("static,dynamic,dynamic-peaks").expect("valid");
         assert!(parse_truths("static,moving").is_err());
         assert!(parse_truths(" , ").is_err());
-        let pairs: std::collections::BTreeSet<(u64, &str)> = (0..6)
+        let pairs: std::collections::BTreeSet<(u64, String)> = (0..6)
             .map(|b| {
                 let t = batch_truth(&truths, 2, b).expect("some truth");
-                (b % 2, t.name())
+                (b % 2, format!("{t:?}"))
             })
             .collect();
         assert_eq!(pairs.len(), 6, "2 lakes × 3 truths in 6 batches: {pairs:?}");
@@ -1294,7 +1273,7 @@ mod tests {
             cols: (32, 32),
             ..LakeShape::default()
         };
-        let enc = Encoding {
+        let enc = InputEncoding {
             cfg: ModelConfig::new(8).expect("valid").with_freshness(true),
             freshness_time_s: FRESHNESS_TIME_S,
         };

@@ -237,14 +237,14 @@ impl<'de> serde::Deserialize<'de> for KeepMeasuredChoice {
         }
         match Raw::deserialize(d)? {
             Raw::Bool(b) => Ok(b.into()),
-            Raw::Text(t) => match t.as_str() {
-                "auto" => Ok(KeepMeasuredChoice::Auto),
-                "true" => Ok(KeepMeasuredChoice::Always),
-                "false" => Ok(KeepMeasuredChoice::Never),
-                other => Err(serde::de::Error::custom(format!(
-                    "`{other}`: use auto, true or false"
-                ))),
-            },
+            Raw::Text(t) => [
+                KeepMeasuredChoice::Auto,
+                KeepMeasuredChoice::Always,
+                KeepMeasuredChoice::Never,
+            ]
+            .into_iter()
+            .find(|k| k.name() == t)
+            .ok_or_else(|| serde::de::Error::custom(format!("`{t}`: use auto, true or false"))),
         }
     }
 }

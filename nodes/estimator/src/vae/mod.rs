@@ -213,47 +213,66 @@ impl Network {
     }
 }
 
-/// The input channels of `obs` for a network of configuration `cfg`, row-major, channel
-/// after channel: the visited mask (0/1), the miopic map and, for an age-aware model, the
-/// freshness at `freshness_time_s` (the value in the model's weights). Training and the
-/// estimator both build their inputs here, so the two cannot drift apart.
-pub fn input_channels(obs: &Observations, cfg: &ModelConfig, freshness_time_s: f64) -> Vec<f32> {
-    let (h, w) = obs.shape();
-    let mut data = Vec::with_capacity(cfg.inputs() as usize * h * w);
-    data.extend(
-        obs.visited()
-            .as_slice()
-            .iter()
-            .map(|&v| f32::from(u8::from(v))),
-    );
-    data.extend_from_slice(obs.miopic());
-    if cfg.freshness {
-        let mut f = Vec::new();
-        obs.freshness(freshness_time_s, &mut f);
-        data.extend_from_slice(&f);
-    }
-    data
+/// How a network's inputs are built from observations: its configuration and the
+/// freshness time constant its weights hold. Training and the estimator both build their
+/// inputs here, so the two cannot drift apart.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InputEncoding {
+    /// The network's configuration (whether it reads freshness).
+    pub cfg: ModelConfig,
+    /// The time constant of its freshness channel, seconds.
+    pub freshness_time_s: f64,
 }
 
-/// The freshness time constant a model is fed with: its own on a lake that changes, and
-/// infinity on one that does not, where no measurement grows stale (every measured cell
-/// reads 1). Training feeds static truths the same way, so the age-aware model learns that
-/// a fresh value is a reliable one, and on a static lake reads every value so.
-pub fn freshness_time_s(net: &VaeUnet, changing_lake: bool) -> f64 {
-    if changing_lake {
-        net.freshness_time_s().unwrap_or(model::FRESHNESS_TIME_S)
-    } else {
-        f64::INFINITY
+impl InputEncoding {
+    /// The encoding `net` was trained with.
+    pub fn of(net: &VaeUnet) -> InputEncoding {
+        InputEncoding {
+            cfg: net.config(),
+            freshness_time_s: net.freshness_time_s().unwrap_or(model::FRESHNESS_TIME_S),
+        }
+    }
+
+    /// The input channels of `obs`, row-major, channel after channel: the visited mask
+    /// (0/1), the miopic map and, for an age-aware model, the freshness. On a lake that
+    /// does not change (`changing_lake` false) no measurement grows stale, so the time
+    /// constant is infinite and every measured cell reads 1; training feeds static truths
+    /// the same way, so that a fresh value means a reliable one.
+    pub fn channels(&self, obs: &Observations, changing_lake: bool) -> Vec<f32> {
+        let (h, w) = obs.shape();
+        let mut data = Vec::with_capacity(self.cfg.inputs() as usize * h * w);
+        data.extend(
+            obs.visited()
+                .as_slice()
+                .iter()
+                .map(|&v| f32::from(u8::from(v))),
+        );
+        data.extend_from_slice(obs.miopic());
+        if self.cfg.freshness {
+            let time_s = if changing_lake {
+                self.freshness_time_s
+            } else {
+                f64::INFINITY
+            };
+            let mut f = Vec::new();
+            obs.freshness(time_s, &mut f);
+            data.extend_from_slice(&f);
+        }
+        data
     }
 }
 
-/// The input tensor `(1, C, H, W)` of `obs` for `net` ([`input_channels`]) on a lake that
-/// changes or not ([`freshness_time_s`]).
+/// The input tensor `(1, C, H, W)` of `obs` for `net` on a lake that changes or not
+/// ([`InputEncoding::channels`]).
 pub fn input_tensor(obs: &Observations, net: &VaeUnet, changing_lake: bool) -> Tensor {
     let (h, w) = obs.shape();
-    let cfg = net.config();
-    let tau = freshness_time_s(net, changing_lake);
-    Tensor::from_slice(&input_channels(obs, &cfg, tau)).view([1, cfg.inputs(), h as i64, w as i64])
+    let enc = InputEncoding::of(net);
+    Tensor::from_slice(&enc.channels(obs, changing_lake)).view([
+        1,
+        enc.cfg.inputs(),
+        h as i64,
+        w as i64,
+    ])
 }
 
 /// The water mask `(1, 1, H, W)` as 0/1 floats.
@@ -278,7 +297,7 @@ pub struct VaeEstimator {
     /// Grid symmetries the estimate is averaged over.
     pub symmetries: Symmetries,
     /// The lake's truth changes: an age-aware model reads how old each value is (see
-    /// [`freshness_time_s`]). Ignored by a two-input model.
+    /// [`InputEncoding::channels`]). Ignored by a two-input model.
     pub changing_lake: bool,
     name: String,
     /// The last map's water mask and its tensor: rebuilt when the lake changes, not only
