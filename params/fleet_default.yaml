@@ -110,7 +110,7 @@ estimator:
     influence_drone_visited_map: false
     # auto: the shipped VAE-UNet for this fleet (<models_dir>/nodrone|nonoise|mean|fisheye
     # .safetensors, by drone_starts and drone_camera noise; nonoise_dynamic, the age-aware
-    # model, for nonoise when world_sim's ground truth drifts) when built with the `vae` feature
+    # model, for nonoise on a drifting lake: lake_dynamics) when built with the `vae` feature
     # and the file exists, else miopic (with a warning); miopic | knn (the fallback without
     # libtorch) | gp | vae (the shipped model, an error if missing) | path/to/model.safetensors.
     estimator: auto
@@ -118,7 +118,7 @@ estimator:
     models_dir: models
     # Cells whose last value is an exact measurement (an ASV sample cell, an unfiltered
     # snapshot cell, a fish-eye's sharp centre) keep it in the published estimate: auto (on
-    # a lake whose ground truth does not change: kept values go stale on one that does) |
+    # a static lake, see lake_dynamics: kept values go stale on one that changes) |
     # true | false (the estimator's output alone).
     keep_measured: auto
     # The VAE-UNet's estimate is the mean over symmetries of the grid, each one network pass:
@@ -129,3 +129,11 @@ estimator:
     estimate_period_s: 0.02
     # VAE-UNet: prior samples per estimate (imagine(N), the thesis's 10).
     prior_samples: 10
+    # How the lake changes during the mission: auto (as world_sim's ground truth does) |
+    # static | changing (patches come and go) | drifting (patches move all the time). A real
+    # lake has no simulated truth: say it here.
+    lake_dynamics: auto
+    # On a lake that changes: the age-aware model's freshness time constant (s), 0 for the
+    # one it was trained with (1800 s, on the simulator's drift). A lake drifting k times
+    # slower (in variance per second) wants k times that.
+    freshness_time_s: 0.0

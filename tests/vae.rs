@@ -3,7 +3,7 @@
 //! JSON, and bad weights or datasets are clear errors. CPU only, tiny models, a few steps.
 use std::sync::Arc;
 
-use hetpatrol_estimator::select::{shipped_model_path, ModelFleet};
+use hetpatrol_estimator::select::{shipped_model_path, LakeDynamics, ModelFleet};
 use hetpatrol_estimator::vae::VaeEstimator;
 use hetpatrol_estimator::{Estimator, EstimatorChoice};
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
@@ -25,11 +25,12 @@ fn every_shipped_model_loads_and_estimates_in_unit_range() {
     ];
     let lake = Arc::new(random_lake_sized(3, 57, 60, 0.3));
     for (name, drones, noise, square, changing_lake) in fleets {
-        let fleet = ModelFleet {
-            drones: drones.then_some(noise),
-            changing_lake,
-            drifting_lake: changing_lake,
+        let dynamics = if changing_lake {
+            LakeDynamics::Drifting
+        } else {
+            LakeDynamics::Static
         };
+        let fleet = ModelFleet::on(drones.then_some(noise), dynamics);
         let path = shipped_model_path(&root().join("models"), fleet);
         assert!(path.ends_with(format!("{name}.safetensors")));
         let card = path.with_extension("json");

@@ -2,7 +2,7 @@
 use hetpatrol_asv::AsvParams;
 use hetpatrol_coordinator::CoordinatorParams;
 use hetpatrol_drone::DroneParams;
-use hetpatrol_estimator::{EstimatorParams, ModelFleet};
+use hetpatrol_estimator::{EstimatorParams, LakeDynamics, ModelFleet};
 use hetpatrol_grid::NoiseKind;
 use hetpatrol_params::{Invalid, ParamsFile};
 use hetpatrol_protocol::{Kinematics, Roster};
@@ -146,14 +146,12 @@ impl FleetParams {
         (!self.world.drone_starts.is_empty()).then_some(self.drone.noise)
     }
 
-    /// What the table of shipped models asks of this mission: its drones and whether its
-    /// lake changes.
+    /// What the table of shipped models asks of this mission: its drones and how its lake
+    /// changes (`estimator:lake_dynamics`, or what the simulated truth does where `auto`).
     pub fn model_fleet(&self) -> ModelFleet {
-        ModelFleet {
-            drones: self.drones(),
-            changing_lake: self.world.ground_truth.changes(),
-            drifting_lake: self.world.ground_truth.dynamic,
-        }
+        let truth = &self.world.ground_truth;
+        let simulated = LakeDynamics::of_truth(truth.changes(), truth.dynamic);
+        ModelFleet::on(self.drones(), self.estimator.lake_dynamics.or(simulated))
     }
 
     /// The vehicle speeds and cell size.
@@ -178,6 +176,7 @@ impl FleetParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hetpatrol_estimator::Staleness;
 
     fn load(overrides: &[&str]) -> Result<FleetParams, ParamsError> {
         let mut file = ParamsFile::shipped()?;
@@ -238,7 +237,7 @@ mod tests {
         use hetpatrol_estimator::KeepMeasuredChoice as K;
         let p = FleetParams::defaults().expect("shipped params are valid");
         assert_eq!(p.estimator.keep_measured, K::Auto);
-        assert!(!p.model_fleet().changing_lake);
+        assert_eq!(p.model_fleet().lake, LakeDynamics::Static);
         for (v, want) in [
             ("true", K::Always),
             ("false", K::Never),
@@ -251,9 +250,41 @@ mod tests {
         let err = load(&["estimator:keep_measured:=sometimes"]).expect_err("not a choice");
         assert!(err.to_string().contains("sometimes"), "{err}");
         let p = load(&["world_sim:ground_truth.peak_change:=300"]).expect("valid");
-        assert!(p.model_fleet().changing_lake && !p.model_fleet().drifting_lake);
+        assert_eq!(p.model_fleet().lake, LakeDynamics::Changing);
         let p = load(&["world_sim:ground_truth.dynamic:=true"]).expect("valid");
-        assert!(p.model_fleet().changing_lake && p.model_fleet().drifting_lake);
+        assert_eq!(p.model_fleet().lake, LakeDynamics::Drifting);
+    }
+
+    #[test]
+    fn a_lake_said_to_drift_overrides_the_simulated_truth() {
+        // A real lake has no simulated truth: the parameter says what it does.
+        let p = load(&["estimator:lake_dynamics:=drifting"]).expect("valid");
+        assert!(!p.world.ground_truth.changes());
+        assert_eq!(p.model_fleet().lake, LakeDynamics::Drifting);
+        let p = load(&[
+            "world_sim:ground_truth.dynamic:=true",
+            "estimator:lake_dynamics:=static",
+        ])
+        .expect("valid");
+        assert_eq!(p.model_fleet().lake, LakeDynamics::Static);
+        let err = load(&["estimator:lake_dynamics:=tidal"]).expect_err("not a choice");
+        assert!(err.to_string().contains("tidal"), "{err}");
+        let err = load(&["estimator:freshness_time_s:=-5"]).expect_err("negative");
+        assert!(err.to_string().contains("freshness_time_s"), "{err}");
+        let p = load(&["estimator:freshness_time_s:=3600"]).expect("valid");
+        assert_eq!(
+            p.estimator.staleness(LakeDynamics::Drifting),
+            Staleness::TimeConstant(3600.0)
+        );
+        assert_eq!(
+            p.estimator.staleness(LakeDynamics::Static),
+            Staleness::Never
+        );
+        let p = FleetParams::defaults().expect("valid");
+        assert_eq!(
+            p.estimator.staleness(LakeDynamics::Changing),
+            Staleness::Trained
+        );
     }
 
     #[test]

@@ -27,8 +27,8 @@ use hetpatrol_estimator::vae::{
     trainable_parameters, vae_loss, LossWeights, ModelConfig, Network, VaeEstimator,
 };
 use hetpatrol_estimator::{
-    score, select, Estimator, EstimatorChoice, EstimatorParams, KeepMeasuredChoice, ModelFleet,
-    Symmetries,
+    score, select, Estimator, EstimatorChoice, EstimatorParams, KeepMeasuredChoice, LakeDynamics,
+    ModelFleet, Symmetries,
 };
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{uint8, GridMap, LoadedMap, NoiseKind};
@@ -349,11 +349,12 @@ const SHIPPED: [&str; 5] = ["nodrone", "nonoise", "nonoise_dynamic", "fisheye", 
 /// the age-aware model only, so that every test scores the model it names (the node picks
 /// by its world's truth instead; the estimator is still told what the test's lake does).
 fn shipped_fleet(name: &str, params: &FleetParams) -> ModelFleet {
-    ModelFleet {
-        drones: params.drones(),
-        changing_lake: name.ends_with("_dynamic"),
-        drifting_lake: name.ends_with("_dynamic"),
-    }
+    let lake = if name.ends_with("_dynamic") {
+        LakeDynamics::Drifting
+    } else {
+        LakeDynamics::Static
+    };
+    ModelFleet::on(params.drones(), lake)
 }
 
 /// The weights file a model name loads, if it is a network.

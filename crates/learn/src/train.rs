@@ -20,7 +20,7 @@ use hetpatrol_estimator::vae::{
     scale_of, trainable_parameters, vae_loss, InputEncoding, LossWeights, ModelConfig, Network,
     Vgg16Features,
 };
-use hetpatrol_estimator::{score, Scores};
+use hetpatrol_estimator::{score, Scores, Staleness};
 use hetpatrol_grid::{stream_seed, GridMap};
 use hetpatrol_world::lakes::{random_lake_size, random_lake_sized, LakeShape};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -327,7 +327,7 @@ fn episode_frames(
     let loaded = LoadedMap::from_map(map, params.world.cell_size_m, "training lake")?;
     let (mut fleet, _) = HeadlessBus::with_miopic(loaded, params, seed)?;
     let mut out = Vec::with_capacity(steps.len());
-    let changing_lake = params.world.ground_truth.changes();
+    let staleness = Staleness::of(params.world.ground_truth.changes(), None);
     let last = steps.iter().copied().max().unwrap_or(0);
     let mut next = 0;
     for t in 0..=last {
@@ -335,7 +335,7 @@ fn episode_frames(
         while next < steps.len() && steps[next] == t {
             let obs = fleet.observations();
             out.push(Frame {
-                obs: enc.channels(obs, changing_lake),
+                obs: enc.channels(obs, staleness),
                 truth: fleet.world().truth().values().to_vec(),
             });
             next += 1;

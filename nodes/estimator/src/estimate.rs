@@ -249,6 +249,44 @@ impl<'de> serde::Deserialize<'de> for KeepMeasuredChoice {
     }
 }
 
+/// How fast the lake moves away from what was measured: what an age-aware model is told of
+/// each measurement's age ([`crate::vae::InputEncoding::channels`]). Other estimators, and
+/// models without the freshness input, ignore it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Staleness {
+    /// The lake does not change: a measurement stays right for ever (an infinite time
+    /// constant, so every measured cell reads fresh).
+    #[default]
+    Never,
+    /// The lake changes as the model's training truths did: the time constant stored in
+    /// its weights.
+    Trained,
+    /// The lake changes with this time constant, in seconds: a measurement this old has
+    /// lost as much as one of the trained time constant's age had in training.
+    TimeConstant(f64),
+}
+
+impl Staleness {
+    /// A lake that changes or not, with `time_s` overriding the model's constant where
+    /// given.
+    pub fn of(changing_lake: bool, time_s: Option<f64>) -> Staleness {
+        match (changing_lake, time_s) {
+            (false, _) => Staleness::Never,
+            (true, None) => Staleness::Trained,
+            (true, Some(t)) => Staleness::TimeConstant(t),
+        }
+    }
+
+    /// The time constant to feed, seconds, given the model's own `trained_s`.
+    pub fn time_constant_s(self, trained_s: f64) -> f64 {
+        match self {
+            Staleness::Never => f64::INFINITY,
+            Staleness::Trained => trained_s,
+            Staleness::TimeConstant(t) => t,
+        }
+    }
+}
+
 /// Which estimator to build (after [`crate::select`] resolved `auto` and `vae`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorKind {
@@ -265,21 +303,21 @@ pub enum EstimatorKind {
 impl EstimatorKind {
     /// Builds the estimator, wrapped in [`KeepMeasured`] when `keep_measured`; a VAE-UNet
     /// averages over `symmetries` with `samples` prior samples, and an age-aware one reads
-    /// the values' age when `changing_lake`. A VAE file that is missing or corrupt is an
+    /// the values' age as `staleness` says. A VAE file that is missing or corrupt is an
     /// error naming it.
     pub fn build(
         &self,
         keep_measured: bool,
         symmetries: Symmetries,
         samples: i64,
-        changing_lake: bool,
+        staleness: Staleness,
     ) -> Result<Box<dyn Estimator>, EstimateError> {
         let est: Box<dyn Estimator> = match self {
             // The miopic map is the measurements: nothing to keep.
             EstimatorKind::Miopic => return Ok(Box::new(Miopic)),
             EstimatorKind::Knn => Box::new(crate::Knn::default()),
             EstimatorKind::Gp => Box::new(crate::GaussianProcess::default()),
-            EstimatorKind::Vae(path) => build_vae(path, symmetries, samples, changing_lake)?,
+            EstimatorKind::Vae(path) => build_vae(path, symmetries, samples, staleness)?,
         };
         Ok(if keep_measured {
             Box::new(KeepMeasured::new(est))
@@ -294,13 +332,13 @@ fn build_vae(
     path: &Path,
     symmetries: Symmetries,
     samples: i64,
-    changing_lake: bool,
+    staleness: Staleness,
 ) -> Result<Box<dyn Estimator>, EstimateError> {
     crate::vae::VaeEstimator::load(path)
         .map(|mut e| {
             e.symmetries = symmetries;
             e.samples = samples;
-            e.changing_lake = changing_lake;
+            e.staleness = staleness;
             Box::new(e) as Box<dyn Estimator>
         })
         .map_err(|e| EstimateError::Model(e.to_string()))
@@ -311,7 +349,7 @@ fn build_vae(
     path: &Path,
     _: Symmetries,
     _: i64,
-    _: bool,
+    _: Staleness,
 ) -> Result<Box<dyn Estimator>, EstimateError> {
     Err(EstimateError::NoVae(path.display().to_string()))
 }

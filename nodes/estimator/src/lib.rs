@@ -46,12 +46,12 @@ use serde::{Deserialize, Serialize};
 pub use baselines::{sampled_cells, GaussianProcess, Knn};
 pub use estimate::{
     Estimate, EstimateError, Estimator, EstimatorKind, KeepMeasured, KeepMeasuredChoice, Miopic,
-    Symmetries,
+    Staleness, Symmetries,
 };
 pub use hetpatrol_grid::{score, Scores};
 pub use miopic::{Measurement, MiopicMode, Observations};
 pub use node::{EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorOutput};
-pub use select::{shipped_model, shipped_model_path, EstimatorChoice, ModelFleet};
+pub use select::{shipped_model, shipped_model_path, EstimatorChoice, LakeDynamics, ModelFleet};
 
 /// `estimator` node parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -88,6 +88,16 @@ pub struct EstimatorParams {
     /// VAE-UNet: prior samples per estimate, whose mean is the estimate and whose spread its
     /// standard deviation (`imagine(N)`; the thesis uses 10).
     pub prior_samples: i64,
+    /// How the lake's truth changes during the mission ([`LakeDynamics`]): `auto` (as the
+    /// simulated world's ground truth does), `static`, `changing` (patches come and go) or
+    /// `drifting` (patches move all the time). A real lake has no simulated truth to go by:
+    /// say it here, and the estimator picks its model and keeps or drops measurements for it.
+    pub lake_dynamics: LakeDynamics,
+    /// On a lake that changes: the age-aware model's freshness time constant in seconds, or
+    /// 0 for the one it was trained with (stored in its weights; 1800 s for the shipped
+    /// model, on the simulator's drift). A lake whose patches drift k times slower (in
+    /// variance per second) than the simulator's is served by k times the trained constant.
+    pub freshness_time_s: f64,
 }
 
 impl Default for EstimatorParams {
@@ -103,6 +113,8 @@ impl Default for EstimatorParams {
             symmetries: Symmetries::default(),
             estimate_period_s: 0.02,
             prior_samples: 10,
+            lake_dynamics: LakeDynamics::Auto,
+            freshness_time_s: 0.0,
         }
     }
 }
@@ -137,11 +149,26 @@ impl Validate for EstimatorParams {
                 "must be a non-negative number of seconds",
             ));
         }
+        if !self.freshness_time_s.is_finite() || self.freshness_time_s < 0.0 {
+            return Err(Invalid::new(
+                "freshness_time_s",
+                self.freshness_time_s,
+                "must be a positive number of seconds, or 0 for the model's own",
+            ));
+        }
         Ok(())
     }
 }
 
 impl EstimatorParams {
+    /// How stale a measurement grows on a lake of `dynamics` (already resolved from
+    /// `auto`): never on a static lake, else with `freshness_time_s` (the model's own where
+    /// 0).
+    pub fn staleness(&self, dynamics: LakeDynamics) -> Staleness {
+        let own = (self.freshness_time_s > 0.0).then_some(self.freshness_time_s);
+        Staleness::of(dynamics.changes(), own)
+    }
+
     /// Empty observations over `map`.
     pub fn observations(&self, map: &GridMap) -> Result<Observations, Invalid> {
         self.validate()?;

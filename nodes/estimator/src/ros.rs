@@ -67,11 +67,12 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let obs = params
         .observations(&map)
         .map_err(|e| Error::Setup(e.to_string()))?;
-    let fleet = select::ModelFleet {
-        drones: (roster.drones > 0).then_some(drone.noise),
-        changing_lake: world.ground_truth.changes(),
-        drifting_lake: world.ground_truth.dynamic,
-    };
+    let truth = &world.ground_truth;
+    let simulated = select::LakeDynamics::of_truth(truth.changes(), truth.dynamic);
+    let fleet = select::ModelFleet::on(
+        (roster.drones > 0).then_some(drone.noise),
+        params.lake_dynamics.or(simulated),
+    );
     let (estimator, fallback) =
         select::build(&params, fleet).map_err(|e| Error::Setup(e.to_string()))?;
     if let Some(why) = &fallback {

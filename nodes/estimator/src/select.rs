@@ -87,30 +87,70 @@ impl<'de> Deserialize<'de> for EstimatorChoice {
     }
 }
 
+/// How the lake's truth changes during a mission: the `lake_dynamics` parameter.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LakeDynamics {
+    /// As the simulated world's ground truth does (`world_sim:ground_truth`).
+    #[default]
+    Auto,
+    /// The truth stays as it was measured.
+    Static,
+    /// Patches come and go now and then (the simulator's `peak_change`), but do not move.
+    Changing,
+    /// Patches drift all the time (the simulator's `dynamic`), whether or not some also come
+    /// and go.
+    Drifting,
+}
+
+impl LakeDynamics {
+    /// What a simulated truth does: it drifts, or its peaks come and go (`changes`), or
+    /// neither.
+    pub fn of_truth(changes: bool, drifts: bool) -> LakeDynamics {
+        match (changes, drifts) {
+            (_, true) => LakeDynamics::Drifting,
+            (true, false) => LakeDynamics::Changing,
+            (false, false) => LakeDynamics::Static,
+        }
+    }
+
+    /// This, with `auto` resolved to `simulated`.
+    pub fn or(self, simulated: LakeDynamics) -> LakeDynamics {
+        match self {
+            LakeDynamics::Auto => simulated,
+            d => d,
+        }
+    }
+
+    /// The truth changes: measurements go stale.
+    pub fn changes(self) -> bool {
+        matches!(self, LakeDynamics::Changing | LakeDynamics::Drifting)
+    }
+}
+
 /// What the table of shipped models asks of a mission.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ModelFleet {
     /// The drones' noise filter; `None` for an ASV-only fleet.
     pub drones: Option<NoiseKind>,
-    /// The ground truth changes during the mission (drifting peaks, or peaks that come and
-    /// go): measurements go stale, so they are not kept over the estimate
+    /// How the lake changes (resolved: `auto` counts as static). On a lake that changes,
+    /// measurements go stale, so they are not kept over the estimate
     /// ([`KeepMeasuredChoice::Auto`](crate::KeepMeasuredChoice)), and an age-aware model reads
-    /// how old each one is.
-    pub changing_lake: bool,
-    /// The truth's peaks drift all the time: the age-aware model serves such a lake better
-    /// than the static one (peaks that only come and go now and then are better left to
-    /// the static model; see the README's "Lakes that change").
-    pub drifting_lake: bool,
+    /// how old each one is; on a drifting one the age-aware model serves better than the
+    /// static one (peaks that only come and go now and then are better left to the static
+    /// model; see the README's "Lakes that change").
+    pub lake: LakeDynamics,
 }
 
 impl ModelFleet {
     /// A fleet on a lake that does not change.
     pub fn of(drones: Option<NoiseKind>) -> ModelFleet {
-        ModelFleet {
-            drones,
-            changing_lake: false,
-            drifting_lake: false,
-        }
+        ModelFleet::on(drones, LakeDynamics::Static)
+    }
+
+    /// A fleet on a lake of `dynamics`.
+    pub fn on(drones: Option<NoiseKind>, lake: LakeDynamics) -> ModelFleet {
+        ModelFleet { drones, lake }
     }
 }
 
@@ -121,7 +161,7 @@ impl ModelFleet {
 /// (`influence_drone_visited_map: true`), the others without, as in the thesis. The one
 /// table of shipped model names: training names its output after it.
 pub fn shipped_model(fleet: ModelFleet) -> &'static str {
-    match (fleet.drones, fleet.drifting_lake) {
+    match (fleet.drones, fleet.lake == LakeDynamics::Drifting) {
         (None, _) => "nodrone.safetensors",
         (Some(NoiseKind::NoNoise), false) => "nonoise.safetensors",
         (Some(NoiseKind::NoNoise), true) => "nonoise_dynamic.safetensors",
@@ -241,10 +281,10 @@ pub fn build(
     let est = choice
         .kind
         .build(
-            params.keep_measured.keeps(fleet.changing_lake),
+            params.keep_measured.keeps(fleet.lake.changes()),
             params.symmetries,
             params.prior_samples,
-            fleet.changing_lake,
+            params.staleness(fleet.lake),
         )
         .map_err(|e| match &choice.kind {
             EstimatorKind::Vae(path) => SelectError::Corrupt {
@@ -273,8 +313,7 @@ mod tests {
 
     const NONOISE: ModelFleet = ModelFleet {
         drones: Some(NoiseKind::NoNoise),
-        changing_lake: false,
-        drifting_lake: false,
+        lake: LakeDynamics::Static,
     };
 
     #[test]
@@ -324,8 +363,7 @@ mod tests {
         assert_eq!(build(&raw, NONOISE).unwrap().0.name(), "knn");
         // `auto` keeps the measurements on a static lake only.
         let changing = ModelFleet {
-            changing_lake: true,
-            drifting_lake: false,
+            lake: LakeDynamics::Changing,
             ..NONOISE
         };
         let (e, _) = build(&params("knn", "models"), changing).unwrap();
@@ -348,20 +386,13 @@ mod tests {
                 format!("{}.safetensors", k.name())
             );
         }
-        let drifting = |drones| ModelFleet {
-            drones,
-            changing_lake: true,
-            drifting_lake: true,
-        };
+        let drifting = |drones| ModelFleet::on(drones, LakeDynamics::Drifting);
         assert_eq!(
             shipped_model(drifting(Some(NoiseKind::NoNoise))),
             "nonoise_dynamic.safetensors"
         );
         // Peaks that only come and go: the static model.
-        let peaks = ModelFleet {
-            drifting_lake: false,
-            ..drifting(Some(NoiseKind::NoNoise))
-        };
+        let peaks = ModelFleet::on(Some(NoiseKind::NoNoise), LakeDynamics::Changing);
         assert_eq!(shipped_model(peaks), "nonoise.safetensors");
         // Fleets without an age-aware model keep their own.
         assert_eq!(shipped_model(drifting(None)), "nodrone.safetensors");

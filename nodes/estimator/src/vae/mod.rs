@@ -36,7 +36,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use tch::{nn, Device, Kind, Tensor};
 
-use crate::{Estimate, EstimateError, Estimator, Observations, Symmetries};
+use crate::{Estimate, EstimateError, Estimator, Observations, Staleness, Symmetries};
 use hetpatrol_grid::GridMap;
 
 /// Errors of the VAE estimator.
@@ -234,11 +234,12 @@ impl InputEncoding {
     }
 
     /// The input channels of `obs`, row-major, channel after channel: the visited mask
-    /// (0/1), the miopic map and, for an age-aware model, the freshness. On a lake that
-    /// does not change (`changing_lake` false) no measurement grows stale, so the time
-    /// constant is infinite and every measured cell reads 1; training feeds static truths
-    /// the same way, so that a fresh value means a reliable one.
-    pub fn channels(&self, obs: &Observations, changing_lake: bool) -> Vec<f32> {
+    /// (0/1), the miopic map and, for an age-aware model, the freshness with the time
+    /// constant `staleness` gives. On a lake that does not change ([`Staleness::Never`]) no
+    /// measurement grows stale, so the time constant is infinite and every measured cell
+    /// reads 1; training feeds static truths the same way, so that a fresh value means a
+    /// reliable one.
+    pub fn channels(&self, obs: &Observations, staleness: Staleness) -> Vec<f32> {
         let (h, w) = obs.shape();
         let mut data = Vec::with_capacity(self.cfg.inputs() as usize * h * w);
         data.extend(
@@ -249,25 +250,20 @@ impl InputEncoding {
         );
         data.extend_from_slice(obs.miopic());
         if self.cfg.freshness {
-            let time_s = if changing_lake {
-                self.freshness_time_s
-            } else {
-                f64::INFINITY
-            };
             let mut f = Vec::new();
-            obs.freshness(time_s, &mut f);
+            obs.freshness(staleness.time_constant_s(self.freshness_time_s), &mut f);
             data.extend_from_slice(&f);
         }
         data
     }
 }
 
-/// The input tensor `(1, C, H, W)` of `obs` for `net` on a lake that changes or not
-/// ([`InputEncoding::channels`]).
-pub fn input_tensor(obs: &Observations, net: &VaeUnet, changing_lake: bool) -> Tensor {
+/// The input tensor `(1, C, H, W)` of `obs` for `net`, its values' age read as `staleness`
+/// says ([`InputEncoding::channels`]).
+pub fn input_tensor(obs: &Observations, net: &VaeUnet, staleness: Staleness) -> Tensor {
     let (h, w) = obs.shape();
     let enc = InputEncoding::of(net);
-    Tensor::from_slice(&enc.channels(obs, changing_lake)).view([
+    Tensor::from_slice(&enc.channels(obs, staleness)).view([
         1,
         enc.cfg.inputs(),
         h as i64,
@@ -296,9 +292,9 @@ pub struct VaeEstimator {
     pub samples: i64,
     /// Grid symmetries the estimate is averaged over.
     pub symmetries: Symmetries,
-    /// The lake's truth changes: an age-aware model reads how old each value is (see
-    /// [`InputEncoding::channels`]). Ignored by a two-input model.
-    pub changing_lake: bool,
+    /// How fast the lake's truth changes: what an age-aware model is told of each value's
+    /// age (see [`InputEncoding::channels`]). Ignored by a two-input model.
+    pub staleness: Staleness,
     name: String,
     /// The last map's water mask and its tensor: rebuilt when the lake changes, not only
     /// its shape (two lakes of one size differ).
@@ -315,7 +311,7 @@ impl VaeEstimator {
             network,
             samples: 10,
             symmetries: Symmetries::default(),
-            changing_lake: false,
+            staleness: Staleness::Never,
             name: format!("vae:{}", path.display()),
             mask: None,
             noise: Vec::new(),
@@ -328,7 +324,7 @@ impl VaeEstimator {
             network,
             samples: 10,
             symmetries: Symmetries::default(),
-            changing_lake: false,
+            staleness: Staleness::Never,
             name: name.to_owned(),
             mask: None,
             noise: Vec::new(),
@@ -386,7 +382,7 @@ impl VaeEstimator {
             }
         };
         let device = self.network.vs.device();
-        let x = input_tensor(obs, &self.network.net, self.changing_lake).to_device(device);
+        let x = input_tensor(obs, &self.network.net, self.staleness).to_device(device);
         let mask = mask.to_device(device);
         let (n, c) = (self.samples, self.network.net.latent_channels());
         let (h, w) = (h as i64, w as i64);

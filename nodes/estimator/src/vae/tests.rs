@@ -476,3 +476,50 @@ fn the_symmetry_ensemble_commutes_with_mirroring_and_transposing() {
         largest_gap(&f0, &f2)
     );
 }
+
+#[test]
+fn the_freshness_channel_reads_age_with_the_time_constant_the_lake_is_given() {
+    use crate::{MiopicMode, Staleness};
+    use hetpatrol_grid::{Cell, Disk, Sample, Square};
+    use hetpatrol_protocol::{AgentId, SampleReport, Stamp};
+    let map = GridMap::from_text("1 1 1\n1 1 1\n").expect("valid");
+    let mut obs = Observations::new(
+        &map,
+        MiopicMode::None,
+        Disk::new(0.0).expect("r"),
+        Square::new(1).expect("s"),
+        false,
+    );
+    let report = |seq, t_s: i64, cell| SampleReport {
+        agent: AgentId::asv(0),
+        stamp: Stamp::from_nanos(t_s * 1_000_000_000),
+        sequence: seq,
+        sample: Sample { cell, value: 0.5 },
+    };
+    // Cell (0, 0) measured 200 s before the newest report, at (1, 2).
+    obs.ingest_sample(&map, &report(0, 100, Cell::new(0, 0)));
+    obs.ingest_sample(&map, &report(1, 300, Cell::new(1, 2)));
+    let enc = InputEncoding {
+        cfg: ModelConfig::new(8).expect("valid").with_freshness(true),
+        freshness_time_s: 100.0,
+    };
+    let fresh = |staleness| enc.channels(&obs, staleness)[2 * 6..].to_vec();
+    // Hand values: e^(−200/100) with the trained constant, e^(−200/400) with 400 s given,
+    // and 1 on a lake that does not change; the newest cell 1, the others 0.
+    for (staleness, old) in [
+        (Staleness::Trained, (-2.0f32).exp()),
+        (Staleness::TimeConstant(400.0), (-0.5f32).exp()),
+        (Staleness::Never, 1.0),
+    ] {
+        let f = fresh(staleness);
+        assert!((f[0] - old).abs() < 1e-6, "{staleness:?}: {}", f[0]);
+        assert_eq!(f[5], 1.0);
+        assert_eq!(f.iter().filter(|&&v| v == 0.0).count(), 4);
+    }
+    // A two-input model has no such channel.
+    let plain = InputEncoding {
+        cfg: ModelConfig::new(8).expect("valid"),
+        freshness_time_s: 100.0,
+    };
+    assert_eq!(plain.channels(&obs, Staleness::Trained).len(), 2 * 6);
+}
