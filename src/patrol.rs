@@ -14,13 +14,17 @@
 //!   camera square and an ASV the cells it sampled; an episode that never reaches it
 //!   counts frame `frames + 1` and its last sim time, as the thesis's coverage script does;
 //! * the W_RMSE of the fleet's own estimate against the truth, averaged over frames;
-//! * the rewards paid so far (eq. 4 and eq. 9).
+//! * the rewards paid so far (eq. 4 and eq. 9);
+//! * at equal sim time, what no fleet of that capacity could beat on the same truth
+//!   ([`hetpatrol_coordinator::bound`]): the least ASV weighted idleness at that instant, and
+//!   the least long-run mean, for the fleet's every disk cell and for the cells its moves add.
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use anyhow::{ensure, Context, Result};
 use clap::Args;
 use hetpatrol_asv::AsvPlanner;
+use hetpatrol_coordinator::bound::{self, Capacity};
 use hetpatrol_drone::DronePlanner;
 use hetpatrol_fleet::{FleetParams, HeadlessBus, ScenarioArgs};
 use hetpatrol_grid::LoadedMap;
@@ -93,6 +97,58 @@ struct Sample {
     coverage: f64,
     w_rmse: f64,
     rewards: f64,
+    bounds: Bounds,
+}
+
+/// Lower bounds on the ASV weighted idleness of one event's truth
+/// ([`hetpatrol_coordinator::bound`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct Bounds {
+    /// At this instant, any fleet resetting every disk cell at every aging.
+    snapshot: f64,
+    /// Long-run mean, the same capacity.
+    steady: f64,
+    /// Long-run mean, counting only the cells each move adds to its own last disk.
+    steady_fresh: f64,
+}
+
+/// What the bounds need of a fleet: its two capacities, and the water cells.
+struct BoundInputs {
+    every: Capacity,
+    fresh: Capacity,
+    water: Vec<usize>,
+}
+
+impl BoundInputs {
+    fn of(params: &FleetParams, map: &hetpatrol_grid::GridMap) -> Result<BoundInputs> {
+        let rewards = params.coordinator.reward_model();
+        let disk = hetpatrol_grid::Disk::new(rewards.influence_radius)?;
+        let asvs = params.world.roster()?.asvs as usize;
+        let tau = rewards.forgetting_factor;
+        let movement = params.kinematics().movement_length;
+        Ok(BoundInputs {
+            every: Capacity::every_disk_cell(asvs, &disk, tau),
+            fresh: Capacity::fresh_cells(asvs, &disk, movement, tau),
+            water: (0..map.rows() * map.cols())
+                .filter(|&i| map.water_mask()[i])
+                .collect(),
+        })
+    }
+
+    /// The long-run bounds of `truth` (row-major), with the snapshot left to fill.
+    fn steady(&self, truth: &[f32]) -> Bounds {
+        let g: Vec<f32> = self.water.iter().map(|&i| truth[i]).collect();
+        Bounds {
+            snapshot: 0.0,
+            steady: bound::steady_bound(&g, self.every),
+            steady_fresh: bound::steady_bound(&g, self.fresh),
+        }
+    }
+
+    fn snapshot(&self, truth: &[f32], agings: u64) -> f64 {
+        let g: Vec<f32> = self.water.iter().map(|&i| truth[i]).collect();
+        bound::snapshot_bound(&g, agings, self.every)
+    }
 }
 
 /// One episode: a sample after every event.
@@ -165,6 +221,22 @@ pub struct PairReport {
     pub coverage90_time: MeanSd,
     /// The estimate's W_RMSE against the truth, averaged over frames.
     pub w_rmse_mean: MeanSd,
+    /// What no fleet of this one's capacity could beat on the same truths, at equal sim
+    /// time.
+    pub asv_weighted_idleness_bounds_at_time: BoundsReport,
+}
+
+/// Lower bounds on the ASV weighted idleness at equal sim time, by frame label
+/// ([`hetpatrol_coordinator::bound`]).
+#[derive(Clone, Debug, Serialize)]
+pub struct BoundsReport {
+    /// At that instant, for a fleet resetting every cell of its disks at every aging.
+    pub snapshot: BTreeMap<String, MeanSd>,
+    /// On average over a long mission, the same capacity.
+    pub steady: BTreeMap<String, MeanSd>,
+    /// On average over a long mission, counting only the cells each move adds to its
+    /// vehicle's last disk (an idealisation: a fleet without overlaps).
+    pub steady_fresh_cells: BTreeMap<String, MeanSd>,
 }
 
 /// How the figures were made.
@@ -199,6 +271,18 @@ pub struct Protocol {
     pub frames: usize,
     /// The frame labels reported.
     pub points: Vec<usize>,
+    /// Cells the ASV fleet resets per aging at most: every disk cell, and the cells its
+    /// moves add (the bounds' capacities).
+    pub capacity_cells_per_aging: CapacityReport,
+}
+
+/// The two capacities the bounds assume, cells per aging.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct CapacityReport {
+    /// Every cell of every ASV's disk.
+    pub every_disk_cell: f64,
+    /// The cells each move adds to its vehicle's last disk, along the best heading.
+    pub fresh_cells: f64,
 }
 
 /// The whole report.
@@ -241,11 +325,16 @@ fn episode(fleet: &mut HeadlessBus, seed: u64, frames: usize, until_s: f64) -> R
     let mut covered = vec![false; water.len()];
     let mut n_covered = 0usize;
     let n_water = water.iter().filter(|&&w| w).count().max(1);
+    let limits = BoundInputs::of(fleet.params(), &map)?;
+    let changing = fleet.params().world.ground_truth.changes();
+    let mut steady: Option<Bounds> = None;
+    let mut agings = 0u64;
     while samples.len() < frames
         || (samples.last().is_some_and(|s: &Sample| s.time_s < until_s)
             && samples.len() < MAX_EVENTS_PER_FRAME * frames)
     {
         let ev = fleet.step()?;
+        agings += u64::from(ev.asvs.iter().any(|a| a.acted));
         let mut cover = |i: usize| {
             if water[i] && !covered[i] {
                 covered[i] = true;
@@ -267,6 +356,16 @@ fn episode(fleet: &mut HeadlessBus, seed: u64, frames: usize, until_s: f64) -> R
         rewards += fleet.rewards().asv.iter().flatten().sum::<f64>()
             + fleet.rewards().drone.iter().flatten().sum::<f64>();
         let truth = fleet.world().truth().values();
+        let bounds = {
+            let s = match steady {
+                Some(b) if !changing => b,
+                _ => *steady.insert(limits.steady(truth)),
+            };
+            Bounds {
+                snapshot: limits.snapshot(truth, agings),
+                ..s
+            }
+        };
         let idleness = fleet.idleness();
         let m = fleet.metrics();
         samples.push(Sample {
@@ -277,6 +376,7 @@ fn episode(fleet: &mut HeadlessBus, seed: u64, frames: usize, until_s: f64) -> R
             coverage: n_covered as f64 / n_water as f64,
             w_rmse: hetpatrol_grid::score(&fleet.estimate().mean, truth, &water).w_rmse,
             rewards,
+            bounds,
         });
     }
     Ok(Episode { samples })
@@ -360,6 +460,11 @@ fn summarise(eps: &[Episode], frames: usize, points: &[(String, usize, f64)]) ->
             let within = &e.samples[..frames.min(e.samples.len())];
             within.iter().map(|s| s.w_rmse).sum::<f64>() / within.len().max(1) as f64
         })),
+        asv_weighted_idleness_bounds_at_time: BoundsReport {
+            snapshot: by_time(|s| s.bounds.snapshot),
+            steady: by_time(|s| s.bounds.steady),
+            steady_fresh_cells: by_time(|s| s.bounds.steady_fresh),
+        },
     }
 }
 
@@ -499,6 +604,7 @@ pub fn run(a: PatrolArgs) -> Result<()> {
     }
     bar.finish_and_clear();
     let roster = base.world.roster()?;
+    let limits = BoundInputs::of(&base, &loaded.map)?;
     let report = Report {
         protocol: Protocol {
             map: loaded.description.clone(),
@@ -517,6 +623,10 @@ pub fn run(a: PatrolArgs) -> Result<()> {
             seed: a.seed,
             frames: a.frames,
             points: labels.clone(),
+            capacity_cells_per_aging: CapacityReport {
+                every_disk_cell: limits.every.cells_per_aging,
+                fresh_cells: limits.fresh.cells_per_aging,
+            },
         },
         runs,
         random_frame_times: times,
@@ -583,6 +693,26 @@ fn print_tables(r: &Report) {
             v.coverage90_time.sd / 3600.0,
             v.w_rmse_mean.mean,
             v.w_rmse_mean.sd,
+        );
+    }
+    println!();
+    let c = &p.capacity_cells_per_aging;
+    println!(
+        "What no fleet could hold less than on the same truths (the ASV weighted idleness's \
+         lower bounds, at that time; capacity {} cells an aging, every disk cell, or {}, the \
+         cells the moves add):",
+        c.every_disk_cell, c.fresh_cells
+    );
+    println!();
+    println!("| planners | at that instant | long-run mean | long-run mean, fresh cells only |");
+    println!("|---|---|---|---|");
+    for (k, v) in &r.runs {
+        let b = &v.asv_weighted_idleness_bounds_at_time;
+        println!(
+            "| {k} | {} | {} | {} |",
+            f(b.snapshot.get(&last)),
+            f(b.steady.get(&last)),
+            f(b.steady_fresh_cells.get(&last))
         );
     }
     println!();

@@ -443,7 +443,17 @@ fn patrol_json_reports_every_pair_and_the_oracle_steers() {
         let c90 = run["coverage90_frame"]["mean"].as_f64().expect("number");
         assert!((1.0..=41.0).contains(&c90), "{pair}: {c90}");
         assert!(run["w_rmse_mean"]["mean"].as_f64().is_some());
+        // No fleet holds less than the instant's bound; less capacity, a higher bound.
+        let bounds = &run["asv_weighted_idleness_bounds_at_time"];
+        let at = |v: &serde_json::Value| v["40"]["mean"].as_f64().expect("number");
+        assert!(at(&bounds["snapshot"]) <= at(&run["asv_weighted_idleness_at_time"]) + 1e-9);
+        assert!(at(&bounds["steady"]) <= at(&bounds["steady_fresh_cells"]));
     }
+    // 4 ASVs with the radius-2 disk (13 cells), moving 2 cells: 52 cells an aging, or 40
+    // that a diagonal move adds (10 each, counted by hand).
+    let cap = &truth["protocol"]["capacity_cells_per_aging"];
+    assert_eq!(cap["every_disk_cell"], 52.0);
+    assert_eq!(cap["fresh_cells"], 40.0);
     // The lawnmower reads no map, so the oracle cannot change it; greedy reads the truth
     // instead of the miopic map, so its paths, and the idleness they leave, differ.
     let miopic = patrol("miopic");

@@ -50,6 +50,19 @@ impl Disk {
         self.offsets.is_empty()
     }
 
+    /// How many cells the disk moved by `(dr, dc)` holds that it did not hold before: what
+    /// a move adds to the area its vehicle just sampled.
+    pub fn gained_by_shift(&self, dr: i32, dc: i32) -> usize {
+        self.offsets
+            .iter()
+            .filter(|&&(r, c)| {
+                !self
+                    .offsets
+                    .contains(&(r.saturating_add(dr), c.saturating_add(dc)))
+            })
+            .count()
+    }
+
     /// Row-major indices of the water cells of the disk around `centre`.
     pub fn water_indices<'a>(
         &'a self,

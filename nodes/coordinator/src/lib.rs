@@ -6,6 +6,8 @@
 //! * [`Idleness`] — ASV and total idleness, updated once per event, paying eq. 4 / eq. 9
 //!   rewards with redundancy (see the module docs of [`idleness`]).
 //! * [`FleetMetrics`] — coverage, mean idleness and importance-weighted idleness.
+//! * [`bound`] — what no patrol can beat: lower bounds on the weighted idleness for a
+//!   fleet's capacity.
 //! * [`CoordinatorParams`] — the `coordinator` node's parameters.
 //!
 //! * [`CoordinatorNode`] — the `coordinator` node's handler: the maps from the vehicles'
@@ -25,6 +27,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod bound;
 pub mod idleness;
 mod node;
 #[cfg(feature = "ros")]
