@@ -28,7 +28,7 @@ use hetpatrol_estimator::vae::{
 };
 use hetpatrol_estimator::{
     score, select, Estimator, EstimatorChoice, EstimatorParams, KeepMeasuredChoice, LakeDynamics,
-    ModelFleet, Symmetries,
+    ModelFleet, Staleness, Symmetries,
 };
 use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{uint8, GridMap, LoadedMap, NoiseKind};
@@ -791,20 +791,25 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
     let mut out = std::io::stdout().lock();
     writeln!(
         out,
-        "| scale | params | threads | imagine(10) p50 ms | p99 ms | flips p50 ms | dihedral p50 ms | train samples/s (batch 16) |"
+        "| scale | inputs | params | threads | imagine(10) p50 ms | p99 ms | flips p50 ms | dihedral p50 ms | train samples/s (batch 16) |"
     )?;
-    writeln!(out, "|---|---|---|---|---|---|---|---|")?;
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|")?;
     let text = vec![vec!["1"; w as usize].join(" "); h as usize].join("\n");
     let lake = GridMap::from_text(&text).context("bench lake")?;
     let lake_obs = EstimatorParams::default()
         .observations(&lake)
         .context("bench observations")?;
-    for &scale in &scales {
-        let cfg = ModelConfig::new(scale)?;
+    // Every scale with the two inputs, and with the age-aware model's third.
+    let configs = scales
+        .iter()
+        .flat_map(|&s| [false, true].map(|f| ModelConfig::new(s).map(|c| c.with_freshness(f))))
+        .collect::<Result<Vec<_>, _>>()?;
+    for cfg in configs {
+        let (scale, inputs) = (cfg.scale, cfg.inputs());
         tch::manual_seed(0);
         let net = Network::new(&cfg, Device::Cpu);
         let params = trainable_parameters(&net.vs);
-        let obs = Tensor::rand([1, 2, h, w], (Kind::Float, Device::Cpu));
+        let obs = Tensor::rand([1, inputs, h, w], (Kind::Float, Device::Cpu));
         let mask = Tensor::ones([1, 1, h, w], (Kind::Float, Device::Cpu));
         for threads in [1, 2] {
             tch::set_num_threads(threads);
@@ -816,6 +821,7 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
             })?;
             // The estimator as the node runs it, over the flips and the dihedral group.
             let mut est = VaeEstimator::from_network(Network::new(&cfg, Device::Cpu), "bench");
+            est.staleness = Staleness::Trained;
             let mut ensemble = |symmetries: Symmetries| -> Result<f64> {
                 est.symmetries = symmetries;
                 let t = sorted_ms(1, if scale <= 2 { 10 } else { 30 }, || {
@@ -829,7 +835,7 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
             // Training throughput: a few steps of batch 16 on random frames.
             let mut train_net = Network::new(&cfg, Device::Cpu);
             let mut opt = crate::adam::Adam::new(&train_net.vs, 1e-3);
-            let xb = Tensor::rand([16, 2, h, w], (Kind::Float, Device::Cpu));
+            let xb = Tensor::rand([16, inputs, h, w], (Kind::Float, Device::Cpu));
             let yb = Tensor::rand([16, 1, h, w], (Kind::Float, Device::Cpu));
             let steps = if scale <= 2 { 3 } else { 8 };
             let mut run_step = |n: &mut Network| {
@@ -845,7 +851,7 @@ fn bench(a: &EvaluateArgs) -> Result<ExitCode> {
             let sps = (16 * steps) as f64 / t.elapsed().as_secs_f64();
             writeln!(
                 out,
-                "| {scale} | {params} | {threads} | {:.2} | {:.2} | {flips:.2} | {dihedral:.2} | {sps:.1} |",
+                "| {scale} | {inputs} | {params} | {threads} | {:.2} | {:.2} | {flips:.2} | {dihedral:.2} | {sps:.1} |",
                 percentile(&times, 0.5),
                 percentile(&times, 0.99)
             )?;
