@@ -2,7 +2,7 @@
 use hetpatrol_asv::AsvParams;
 use hetpatrol_coordinator::CoordinatorParams;
 use hetpatrol_drone::DroneParams;
-use hetpatrol_estimator::{EstimatorParams, LakeDynamics, ModelFleet};
+use hetpatrol_estimator::{EstimatorParams, ModelFleet};
 use hetpatrol_grid::NoiseKind;
 use hetpatrol_params::{Invalid, ParamsFile};
 use hetpatrol_protocol::{Kinematics, Roster};
@@ -150,8 +150,8 @@ impl FleetParams {
     /// changes (`estimator:lake_dynamics`, or what the simulated truth does where `auto`).
     pub fn model_fleet(&self) -> ModelFleet {
         let truth = &self.world.ground_truth;
-        let simulated = LakeDynamics::of_truth(truth.changes(), truth.dynamic);
-        ModelFleet::on(self.drones(), self.estimator.lake_dynamics.or(simulated))
+        self.estimator
+            .model_fleet(self.drones(), truth.changes(), truth.dynamic)
     }
 
     /// The vehicle speeds and cell size.
@@ -176,7 +176,7 @@ impl FleetParams {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hetpatrol_estimator::Staleness;
+    use hetpatrol_estimator::{LakeDynamics, Staleness};
 
     fn load(overrides: &[&str]) -> Result<FleetParams, ParamsError> {
         let mut file = ParamsFile::shipped()?;

@@ -39,7 +39,7 @@ pub mod select;
 #[cfg(feature = "vae")]
 pub mod vae;
 
-use hetpatrol_grid::{Disk, GridMap, Square};
+use hetpatrol_grid::{Disk, GridMap, NoiseKind, Square};
 use hetpatrol_params::{Invalid, Validate};
 use serde::{Deserialize, Serialize};
 
@@ -161,6 +161,20 @@ impl Validate for EstimatorParams {
 }
 
 impl EstimatorParams {
+    /// What the table of shipped models asks of a mission with `drones` (their noise
+    /// filter; `None` without drones) on a lake whose simulated truth changes or drifts as
+    /// given: `lake_dynamics`, with `auto` read from the truth. The node and the headless
+    /// fleet both ask here.
+    pub fn model_fleet(
+        &self,
+        drones: Option<NoiseKind>,
+        truth_changes: bool,
+        truth_drifts: bool,
+    ) -> ModelFleet {
+        let simulated = LakeDynamics::of_truth(truth_changes, truth_drifts);
+        ModelFleet::on(drones, self.lake_dynamics.or(simulated))
+    }
+
     /// How stale a measurement grows on a lake of `dynamics` (already resolved from
     /// `auto`): never on a static lake, else with `freshness_time_s` (the model's own where
     /// 0).

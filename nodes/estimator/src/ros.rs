@@ -68,10 +68,10 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
         .observations(&map)
         .map_err(|e| Error::Setup(e.to_string()))?;
     let truth = &world.ground_truth;
-    let simulated = select::LakeDynamics::of_truth(truth.changes(), truth.dynamic);
-    let fleet = select::ModelFleet::on(
+    let fleet = params.model_fleet(
         (roster.drones > 0).then_some(drone.noise),
-        params.lake_dynamics.or(simulated),
+        truth.changes(),
+        truth.dynamic,
     );
     let (estimator, fallback) =
         select::build(&params, fleet).map_err(|e| Error::Setup(e.to_string()))?;
