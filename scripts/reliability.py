@@ -329,7 +329,9 @@ def main():
                     help="comma-separated parts to run; 'none' runs nothing and prints (or, with "
                          "--readme, writes) the table of the parts run before")
     ap.add_argument("--soak", type=float, default=3600, help="soak seconds (miopic)")
-    ap.add_argument("--vae-soak", type=float, default=600, help="soak seconds with the VAE")
+    ap.add_argument("--vae-soak", type=float, default=3600,
+                    help="soak seconds with the VAE (at its 3 events a second the bounded "
+                         "histories take some 20 minutes to fill)")
     ap.add_argument("--fuzz-runs", type=int, default=1_000_000)
     ap.add_argument("--fuzz-targets", default="",
                     help="comma-separated libFuzzer targets (default: every one); the rows of "
