@@ -24,7 +24,7 @@ use std::path::PathBuf;
 use anyhow::{ensure, Context, Result};
 use clap::Args;
 use hetpatrol_asv::AsvPlanner;
-use hetpatrol_coordinator::bound::{self, Capacity};
+use hetpatrol_coordinator::bound::{self, Capacity, Ranked};
 use hetpatrol_drone::DronePlanner;
 use hetpatrol_fleet::{FleetParams, HeadlessBus, ScenarioArgs};
 use hetpatrol_grid::LoadedMap;
@@ -119,6 +119,13 @@ struct BoundInputs {
     water: Vec<usize>,
 }
 
+/// One truth ranked, with its long-run bounds: they change only when the truth does.
+struct RankedTruth {
+    ranked: Ranked,
+    steady: f64,
+    steady_fresh: f64,
+}
+
 impl BoundInputs {
     fn of(params: &FleetParams, map: &hetpatrol_grid::GridMap) -> Result<BoundInputs> {
         let rewards = params.coordinator.reward_model();
@@ -135,19 +142,23 @@ impl BoundInputs {
         })
     }
 
-    /// The long-run bounds of `truth` (row-major), with the snapshot left to fill.
-    fn steady(&self, truth: &[f32]) -> Bounds {
-        let g: Vec<f32> = self.water.iter().map(|&i| truth[i]).collect();
-        Bounds {
-            snapshot: 0.0,
-            steady: bound::steady_bound(&g, self.every),
-            steady_fresh: bound::steady_bound(&g, self.fresh),
+    /// `truth` (row-major) ranked, and its long-run bounds.
+    fn rank(&self, truth: &[f32]) -> RankedTruth {
+        let ranked = Ranked::of(self.water.iter().map(|&i| truth[i]));
+        RankedTruth {
+            steady: bound::steady_bound(&ranked, self.every),
+            steady_fresh: bound::steady_bound(&ranked, self.fresh),
+            ranked,
         }
     }
 
-    fn snapshot(&self, truth: &[f32], agings: u64) -> f64 {
-        let g: Vec<f32> = self.water.iter().map(|&i| truth[i]).collect();
-        bound::snapshot_bound(&g, agings, self.every)
+    /// The bounds of a ranked truth after `agings` agings.
+    fn bounds(&self, t: &RankedTruth, agings: u64) -> Bounds {
+        Bounds {
+            snapshot: bound::snapshot_bound(&t.ranked, agings, self.every),
+            steady: t.steady,
+            steady_fresh: t.steady_fresh,
+        }
     }
 }
 
@@ -327,7 +338,7 @@ fn episode(fleet: &mut HeadlessBus, seed: u64, frames: usize, until_s: f64) -> R
     let n_water = water.iter().filter(|&&w| w).count().max(1);
     let limits = BoundInputs::of(fleet.params(), &map)?;
     let changing = fleet.params().world.ground_truth.changes();
-    let mut steady: Option<Bounds> = None;
+    let mut ranked: Option<RankedTruth> = None;
     let mut agings = 0u64;
     while samples.len() < frames
         || (samples.last().is_some_and(|s: &Sample| s.time_s < until_s)
@@ -356,15 +367,9 @@ fn episode(fleet: &mut HeadlessBus, seed: u64, frames: usize, until_s: f64) -> R
         rewards += fleet.rewards().asv.iter().flatten().sum::<f64>()
             + fleet.rewards().drone.iter().flatten().sum::<f64>();
         let truth = fleet.world().truth().values();
-        let bounds = {
-            let s = match steady {
-                Some(b) if !changing => b,
-                _ => *steady.insert(limits.steady(truth)),
-            };
-            Bounds {
-                snapshot: limits.snapshot(truth, agings),
-                ..s
-            }
+        let bounds = match &ranked {
+            Some(t) if !changing => limits.bounds(t, agings),
+            _ => limits.bounds(ranked.insert(limits.rank(truth)), agings),
         };
         let idleness = fleet.idleness();
         let m = fleet.metrics();

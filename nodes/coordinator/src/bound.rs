@@ -64,15 +64,28 @@ impl Capacity {
     }
 }
 
+/// The truth of the water cells, most important first (negative values read 0): what both
+/// bounds read, ranked once for as long as the truth holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ranked(Vec<f64>);
+
+impl Ranked {
+    /// The truth `g` of the water cells, in any order.
+    pub fn of(g: impl IntoIterator<Item = f32>) -> Ranked {
+        let mut v: Vec<f64> = g.into_iter().map(|x| f64::from(x).max(0.0)).collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        Ranked(v)
+    }
+}
+
 /// The least weighted idleness at an instant after `agings` agings, over the water cells'
-/// truth `g` (any order): the mean over `g` of `g·w` with the most important cells given the
-/// most recent resets.
-pub fn snapshot_bound(g: &[f32], agings: u64, cap: Capacity) -> f64 {
-    if g.is_empty() {
+/// truth `g`: the mean over `g` of `g·w` with the most important cells given the most recent
+/// resets.
+pub fn snapshot_bound(g: &Ranked, agings: u64, cap: Capacity) -> f64 {
+    let sorted = &g.0;
+    if sorted.is_empty() {
         return 0.0;
     }
-    let mut sorted: Vec<f64> = g.iter().map(|&v| f64::from(v).max(0.0)).collect();
-    sorted.sort_by(|a, b| b.total_cmp(a));
     let c = cap.cells_per_aging.max(0.0);
     let sum: f64 = sorted
         .iter()
@@ -105,18 +118,18 @@ fn mean_idleness(r: f64, tau: f64) -> f64 {
 }
 
 /// The least long-run mean weighted idleness over the water cells' truth `g`.
-pub fn steady_bound(g: &[f32], cap: Capacity) -> f64 {
+pub fn steady_bound(g: &Ranked, cap: Capacity) -> f64 {
+    let g = &g.0;
     let n = g.len();
     if n == 0 {
         return 0.0;
     }
     let tau = cap.tau;
     let c = cap.cells_per_aging.max(0.0);
-    let g: Vec<f64> = g.iter().map(|&v| f64::from(v).max(0.0)).collect();
     // Every cell's best rate for multiplier `mu`, and the dual value there.
     let dual = |mu: f64| -> (f64, f64) {
         let (mut rates, mut value) = (0.0, 0.0);
-        for &gi in &g {
+        for &gi in g {
             let r = if mu <= 0.0 {
                 1.0
             } else if mu >= gi / (2.0 * tau) {
@@ -134,7 +147,8 @@ pub fn steady_bound(g: &[f32], cap: Capacity) -> f64 {
         // Enough capacity to visit every cell every aging.
         return value / n as f64;
     }
-    let gmax = g.iter().copied().fold(0.0, f64::max);
+    // Ranked: the first is the largest.
+    let gmax = g.first().copied().unwrap_or(0.0);
     let (mut lo, mut hi) = (0.0, gmax / (2.0 * tau) + 1.0);
     let mut best = f64::NEG_INFINITY;
     for _ in 0..100 {
@@ -160,7 +174,7 @@ mod tests {
     fn snapshot_gives_the_most_important_cells_the_latest_resets() {
         // Five cells, two resets an aging: by hand, the two largest read 0, the next two
         // read τ, the last 2τ; mean (0.9·0 + 0.8·0 + 0.5·0.01 + 0.4·0.01 + 0.1·0.02) / 5.
-        let g = [0.1, 0.9, 0.4, 0.8, 0.5];
+        let g = Ranked::of([0.1, 0.9, 0.4, 0.8, 0.5]);
         let cap = Capacity {
             cells_per_aging: 2.0,
             tau: TAU,
@@ -176,7 +190,7 @@ mod tests {
     fn steady_state_of_a_uniform_truth_is_even_visits() {
         // 100 cells of g = 0.5, 10 resets an aging: by symmetry every cell is visited every
         // 10 agings, r = 0.1, and reads on average τ/(2r) − τ/2 = 0.05 − 0.005 = 0.045.
-        let g = vec![0.5f32; 100];
+        let g = Ranked::of(vec![0.5f32; 100]);
         let cap = Capacity {
             cells_per_aging: 10.0,
             tau: TAU,
@@ -191,6 +205,7 @@ mod tests {
         // resets an aging: τ/(2·0.5) − τ/2 = 0.005), the rest read 1 at no cost.
         let mut g = vec![0.0f32; 100];
         g[..10].fill(1.0);
+        let g = Ranked::of(g);
         let cap = Capacity {
             cells_per_aging: 5.0,
             tau: TAU,
@@ -212,6 +227,7 @@ mod tests {
         // A round robin over 30 cells, 3 a step, is a real schedule: after a long run its
         // weighted idleness, sampled every step, is at least both bounds.
         let g: Vec<f32> = (0..30).map(|i| ((i * 7) % 11) as f32 / 10.0).collect();
+        let ranked = Ranked::of(g.iter().copied());
         let cap = Capacity {
             cells_per_aging: 3.0,
             tau: 0.05,
@@ -232,7 +248,7 @@ mod tests {
                 .sum::<f64>()
                 / 30.0;
             assert!(
-                now + 1e-9 >= snapshot_bound(&g, step + 1, cap),
+                now + 1e-9 >= snapshot_bound(&ranked, step + 1, cap),
                 "step {step}"
             );
             if step >= 100 {
@@ -240,7 +256,7 @@ mod tests {
                 samples += 1;
             }
         }
-        assert!(sum / f64::from(samples) + 1e-9 >= steady_bound(&g, cap));
+        assert!(sum / f64::from(samples) + 1e-9 >= steady_bound(&ranked, cap));
     }
 
     #[test]
