@@ -10,7 +10,7 @@ use hetpatrol_fleet::{FleetParams, HeadlessBus};
 use hetpatrol_grid::{LoadedMap, NoiseKind};
 use hetpatrol_world::lakes::random_lake_sized;
 
-use crate::util::{hetpatrol, reference_map_path, root, stderr, stdout, tmp_dir};
+use crate::util::{hetpatrol, reference_map_path, refused, root, stderr, stdout, tmp_dir};
 
 #[test]
 fn every_shipped_model_loads_and_estimates_in_unit_range() {
@@ -251,19 +251,17 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     .expect("load");
     assert!(net.net.config().freshness);
     assert_eq!(net.net.freshness_time_s(), Some(1800.0));
-    let r = hetpatrol(&[
-        "train",
-        "--out",
-        &g,
-        "--epochs",
-        "1",
-        "--truths",
-        "static,drifting",
-    ]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("drifting"),
-        "{}",
-        stderr(&r)
+    refused(
+        &[
+            "train",
+            "--out",
+            &g,
+            "--epochs",
+            "1",
+            "--truths",
+            "static,drifting",
+        ],
+        "drifting",
     );
 
     let r = hetpatrol(&[
@@ -277,37 +275,33 @@ fn train_lowers_the_loss_resumes_and_writes_its_card() {
     let lone_ckpt = lone.join("last.safetensors");
     std::fs::copy(out.join("last.safetensors"), &lone_ckpt).expect("copy checkpoint");
     let lone_ckpt = lone_ckpt.display().to_string();
-    let r = hetpatrol(&[
-        "train", "--resume", &lone_ckpt, "--out", &t, "--epochs", "1",
-    ]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("state.json"),
-        "resume without its progress names the missing file: {}",
-        stderr(&r)
+    // Resume without its progress names the missing file.
+    refused(
+        &[
+            "train", "--resume", &lone_ckpt, "--out", &t, "--epochs", "1",
+        ],
+        "state.json",
     );
     std::fs::copy(out.join("state.json"), lone.join("state.json")).expect("copy state");
     std::fs::write(lone.join("last.adam.safetensors"), b"garbage").expect("write");
-    let r = hetpatrol(&[
-        "train", "--resume", &lone_ckpt, "--out", &t, "--epochs", "1",
-    ]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("last.adam.safetensors"),
-        "unreadable moments are an error naming the file, not a silent restart: {}",
-        stderr(&r)
+    // Unreadable moments are an error naming the file, not a silent restart.
+    refused(
+        &[
+            "train", "--resume", &lone_ckpt, "--out", &t, "--epochs", "1",
+        ],
+        "last.adam.safetensors",
     );
-    let r = hetpatrol(&[
-        "train",
-        "--lake-rows",
-        "40-20",
-        "--out",
-        &t,
-        "--epochs",
-        "1",
-    ]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("MIN ≤ MAX"),
-        "{}",
-        stderr(&r)
+    refused(
+        &[
+            "train",
+            "--lake-rows",
+            "40-20",
+            "--out",
+            &t,
+            "--epochs",
+            "1",
+        ],
+        "MIN ≤ MAX",
     );
 }
 
@@ -407,11 +401,9 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
     assert!(bars.exists());
     let bad = dir.join("bad.json");
     std::fs::write(&bad, "{\"models\": 3}").expect("written");
-    let r = hetpatrol(&["evaluate", "--report", &bad.display().to_string()]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("is not a report"),
-        "{}",
-        stderr(&r)
+    refused(
+        &["evaluate", "--report", &bad.display().to_string()],
+        "is not a report",
     );
     let r = hetpatrol(&[
         "evaluate",
@@ -487,35 +479,31 @@ fn evaluate_prints_a_table_and_json_keyed_by_model() {
     // `params` takes the settings from -p; the presets refuse a -p that contradicts them.
     let one_pass = run_with("true", "none", false);
     assert!(one_pass.contains("symmetries none"), "{one_pass}");
-    let r = hetpatrol(&[
-        "evaluate",
-        "--map",
-        &map,
-        "-p",
-        "estimator:symmetries:=flips",
-        "--models",
-        "nonoise",
-    ]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("--protocol params"),
-        "{}",
-        stderr(&r)
+    refused(
+        &[
+            "evaluate",
+            "--map",
+            &map,
+            "-p",
+            "estimator:symmetries:=flips",
+            "--models",
+            "nonoise",
+        ],
+        "--protocol params",
     );
-    let r = hetpatrol(&[
-        "evaluate",
-        "--protocol",
-        "params",
-        "--map",
-        &map,
-        "-p",
-        "estimator:symmetries:=octagonal",
-        "--models",
-        "nonoise",
-    ]);
-    assert!(
-        !r.status.success() && stderr(&r).contains("unknown variant `octagonal`"),
-        "{}",
-        stderr(&r)
+    refused(
+        &[
+            "evaluate",
+            "--protocol",
+            "params",
+            "--map",
+            &map,
+            "-p",
+            "estimator:symmetries:=octagonal",
+            "--models",
+            "nonoise",
+        ],
+        "unknown variant `octagonal`",
     );
 }
 

@@ -53,6 +53,17 @@ pub fn hetpatrol(args: &[&str]) -> Output {
         .expect("run hetpatrol")
 }
 
+/// Runs the `hetpatrol` binary and asserts that it fails, saying `needle` on stderr.
+pub fn refused(args: &[&str], needle: &str) {
+    let out = hetpatrol(args);
+    let err = stderr(&out);
+    assert!(
+        !out.status.success() && err.contains(needle),
+        "{args:?}: expected a failure saying {needle:?}, got {:?}: {err}",
+        out.status.code()
+    );
+}
+
 /// stdout as text.
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
