@@ -3,12 +3,19 @@ DDS QoS profiles of the [`QosClass`]es in `hetpatrol_msgs::topics`, which owns t
 which topic uses which.
 
 A publisher always uses its topic's class. A subscription usually does too, with one
-exception: sensor data. In lockstep the world waits for every sample of a state, so a sample
-published in the instant before two endpoints match must not be lost: sensor subscriptions
-then ask for the publisher's history (reliable, transient local). Free running, a subscriber
-must also match a real vehicle's volatile publisher, which a transient-local subscription never
-does (a stricter subscriber than publisher never matches, REP-2003): sensor subscriptions are
-then reliable and volatile.
+exception: sensor data and `/tf`. In lockstep the world waits for every sample and pose of a
+state, so one published in the instant before two endpoints match must not be lost: those
+subscriptions then ask for the publisher's history (reliable, transient local). Free running,
+a subscriber must also match a real vehicle's volatile publisher (a tf2 broadcaster is
+reliable and volatile), which a transient-local subscription never does (a stricter
+subscriber than publisher never matches, REP-2003): those subscriptions are then reliable and
+volatile.
+
+Free running, a transient-local `/tf` subscription also failed to come back after a 30 s
+partition of the radio link when both hosts were loaded (RustDDS 0.15.1: the world's samples,
+read volatile, resumed at once; its poses never did in the 20 s that followed, 2 runs in 2 on
+a loaded 2-core machine). Read volatile, they resume within a second of the heal
+(`tests/faults.rs`).
 */
 use std::time::Duration;
 
@@ -76,7 +83,9 @@ pub fn services() -> QosProfile {
 /// The profile a subscription to a topic of `class` uses (see the module docs).
 pub fn subscription(class: QosClass, lockstep: bool) -> QosProfile {
     match class {
-        QosClass::Sensor if !lockstep => for_class(class).durability(DdsDurability::Volatile),
+        QosClass::Sensor | QosClass::Tf if !lockstep => {
+            for_class(class).durability(DdsDurability::Volatile)
+        }
         // Reader history is not part of QoS matching; a deep one keeps one writer's claim
         // from replacing another's before the node takes it.
         QosClass::Command => for_class(class).history(History::KeepLast {
@@ -167,5 +176,11 @@ mod tests {
             "free running, a real vehicle's volatile publisher must match"
         );
         assert_eq!(subscription(QosClass::Sensor, true), sensor);
+        assert_eq!(
+            subscription(QosClass::Tf, false).durability,
+            DdsDurability::Volatile,
+            "free running, a tf2 broadcaster (volatile) must match"
+        );
+        assert_eq!(subscription(QosClass::Tf, true), for_class(QosClass::Tf));
     }
 }
