@@ -17,7 +17,8 @@ use hetpatrol_protocol::{AgentId, Reject, RejectKind, SampleReport, SnapshotRepo
 
 use crate::{convert as cv, Error, Rejects, RosNode};
 
-/// How long discovery gets to match the publishers before the history is taken.
+/// The least time discovery gets to match the publishers before the history is taken (it
+/// gets more until it knows a durable publisher of each topic: [`RosNode::recover_history`]).
 pub const HISTORY_SETTLE: Duration = Duration::from_millis(700);
 
 /// One report from the history.

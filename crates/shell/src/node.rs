@@ -420,9 +420,16 @@ impl RosNode {
     }
 
     /// Recovers the history of sensor `topic` of every vehicle of `agents` ([`RosNode::history`]):
-    /// subscribes to all of them, gives discovery `settle` to match the publishers, then
-    /// hands each message (or its decoding error) to `f` in the order each publisher sent
-    /// them. Returns how many messages came.
+    /// subscribes to all of them, waits at least `settle` and until discovery knows a durable
+    /// publisher of each (at most [`HISTORY_DISCOVERY_LIMIT`]), then hands each message (or
+    /// its decoding error) to `f` in the order each publisher sent them. Returns how many
+    /// messages came.
+    ///
+    /// A fixed wait was too short on a loaded machine: a restarted estimator that took its
+    /// history before discovery had matched the world's writers started from an empty lake.
+    /// Waiting for the writers costs a fresh start nothing but their discovery, which the node
+    /// needs anyway; a publisher known to discovery then gets [`HISTORY_FIRST_LIMIT`] to send
+    /// its first message (an empty history sends none).
     ///
     /// # Errors
     /// [`Error::Dds`].
@@ -437,10 +444,61 @@ impl RosNode {
             .iter()
             .map(|a| Ok((*a, self.history(topic, Some(&a.to_string()))?)))
             .collect::<Result<Vec<_>, Error>>()?;
-        std::thread::sleep(settle);
+        let names = subs
+            .iter()
+            .map(|(_, s)| Ok(ros_name(s.topic())?.to_dds_name("rt", &self.node_name, "")))
+            .collect::<Result<Vec<String>, Error>>()?;
+        let t0 = Instant::now();
+        let durable = |w: &rustdds::discovery::DiscoveredWriterData, name: &str| {
+            w.publication_topic_data.topic_name == name
+                && matches!(
+                    w.publication_topic_data.durability,
+                    Some(rustdds::policy::Durability::TransientLocal)
+                )
+        };
+        let mut known = vec![false; subs.len()];
+        loop {
+            let writers = self.context.domain_participant().discovered_writers();
+            for (k, name) in known.iter_mut().zip(&names) {
+                *k = *k || writers.iter().any(|w| durable(w, name));
+            }
+            let waited = t0.elapsed();
+            if (waited >= settle && known.iter().all(|k| *k)) || waited >= HISTORY_DISCOVERY_LIMIT {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // Every subscription at once: a publisher known to discovery may still need a few
+        // heartbeats to learn of this reader and send what it holds.
+        let mut got: Vec<Vec<Result<T, String>>> = subs.iter().map(|_| Vec::new()).collect();
+        let mut last: Vec<Option<Instant>> = vec![None; subs.len()];
+        let started = Instant::now();
+        loop {
+            let mut busy = false;
+            for (i, (_, sub)) in subs.iter().enumerate() {
+                loop {
+                    let m = match sub.subscription.take() {
+                        Ok(Some((m, _))) => Ok(m),
+                        Ok(None) => break,
+                        Err(e) => Err(e.to_string()),
+                    };
+                    got[i].push(m);
+                    last[i] = Some(Instant::now());
+                }
+                let waiting = match last[i] {
+                    Some(t) => t.elapsed() < HISTORY_QUIET,
+                    None => known[i] && started.elapsed() < HISTORY_FIRST_LIMIT,
+                };
+                busy |= waiting;
+            }
+            if !busy || started.elapsed() >= HISTORY_DRAIN_LIMIT {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
         let mut n = 0;
-        for (a, sub) in &subs {
-            for m in sub.drain(Duration::from_millis(100), Duration::from_secs(5)) {
+        for ((a, _), msgs) in subs.iter().zip(got) {
+            for m in msgs {
                 n += 1;
                 f(*a, m);
             }
@@ -453,6 +511,15 @@ impl RosNode {
         &mut self.node
     }
 }
+
+/// The longest [`RosNode::recover_history`] waits for discovery to know the publishers.
+pub const HISTORY_DISCOVERY_LIMIT: Duration = Duration::from_secs(4);
+/// How long a known publisher gets to send the first message of its history.
+pub const HISTORY_FIRST_LIMIT: Duration = Duration::from_millis(800);
+/// A history is complete once its topic has been quiet this long.
+pub const HISTORY_QUIET: Duration = Duration::from_millis(150);
+/// The longest the messages of a history are taken for.
+pub const HISTORY_DRAIN_LIMIT: Duration = Duration::from_secs(5);
 
 /// A publisher that knows its topic's name. A refused publish (a full send window for longer
 /// than [`qos::SEND_WAIT`], a participant going away) is logged and counted as
