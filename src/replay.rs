@@ -11,7 +11,10 @@
 //!   each tick is a barrier, published once the estimate and the idleness of the tick before
 //!   are out, as the world itself waits for them. The nodes then compute exactly what they
 //!   computed live, so the replay's final estimate is the live run's.
-//! * Any other recording is played at its recorded pace (`--rate` times it).
+//! * Any other recording is played at its recorded pace (`--rate` times it). One without
+//!   `/clock` (a wall-time launch, a real mission) gets the recording's own time on `/clock`
+//!   as it plays, and the nodes run on it (`use_sim_time`), so a faster replay ages the maps
+//!   by recorded seconds, not by the replay's.
 //!
 //! The params must describe the recorded fleet (its map and vehicles), as for the launch that
 //! made it. The outputs are the launch's: an end-of-run PNG, the metrics CSV, and with `--out`
@@ -27,6 +30,7 @@ use hetpatrol_coordinator::CoordinatorNode;
 use hetpatrol_estimator::EstimatorNode;
 use hetpatrol_monitor::MonitorNode;
 use hetpatrol_msgs::hetpatrol_msgs::LockstepTick;
+use hetpatrol_msgs::rosgraph_msgs::Clock;
 use hetpatrol_msgs::topics::{self, Topic};
 use hetpatrol_msgs::RosType;
 use hetpatrol_protocol::Stamp;
@@ -46,9 +50,11 @@ pub struct ReplayArgs {
     /// The fleet and its domain.
     #[command(flatten)]
     pub fleet: crate::record::FleetArgs,
-    /// Playing speed of a recording without lockstep: recorded seconds per wall second. Only 1
-    /// is faithful: faster, the replayed clock falls behind what the nodes are sent, and the
-    /// metrics end early (the closing data count shows what the estimator left out).
+    /// Playing speed of a recording without lockstep: recorded seconds per wall second. A
+    /// wall-time recording (no /clock) plays its own time on /clock, so the nodes age their
+    /// maps by recorded seconds at any rate. A sim-time recording plays its recorded /clock:
+    /// faster than the nodes keep up with, its metrics end early (the closing data count shows
+    /// what the estimator left out).
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
     /// PNG of the replay's end.
@@ -247,6 +253,15 @@ pub fn replay(
     if !(rate.is_finite() && rate > 0.0) {
         bail!("--rate must be > 0");
     }
+    // A wall-time recording (a real mission, or `launch --wall-time`) has no /clock: the
+    // player then plays the recording's own time on /clock, and the replayed nodes follow it,
+    // so they age their maps by recorded seconds at any `--rate`, not by the replay's.
+    let synthetic_clock = !lockstep && !messages.iter().any(|m| m.topic == topics::CLOCK.name);
+    let mut plan = plan.clone();
+    if synthetic_clock {
+        plan.file.apply_override("use_sim_time:=true")?;
+    }
+    let plan = &plan;
     let recorder = out
         .map(|p| crate::record::Recorder::start(&plan.file, discovery, p))
         .transpose()?;
@@ -257,7 +272,15 @@ pub fn replay(
         let setup = NodeSetup::new(discovery, plan.file.clone(), "/", name, stop.clone())?;
         nodes.push(spawn_hub(setup)?);
     }
-    let played = play(plan, messages, discovery, lockstep, rate, &stop);
+    let pace = if lockstep {
+        Pace::Lockstep
+    } else {
+        Pace::Recorded {
+            rate,
+            synthetic_clock,
+        }
+    };
+    let played = play(plan, messages, discovery, pace, &stop);
     if let Ok((_, _, Some(last))) = &played {
         // The metrics of the last state follow its idleness map: the CSV must hold them.
         crate::launch::await_final_metrics(&seen, *last, Duration::from_secs(5));
@@ -291,14 +314,29 @@ pub fn replay(
     }
 }
 
+/// How the player paces a recording.
+#[derive(Clone, Copy, Debug)]
+enum Pace {
+    /// State by state, each tick a barrier.
+    Lockstep,
+    /// At the recorded pace, `rate` times it; with `synthetic_clock`, the recording's time is
+    /// published on /clock as it plays.
+    Recorded { rate: f64, synthetic_clock: bool },
+}
+
+/// The longest the player waits for the nodes it plays to before it starts.
+const NODES_START_LIMIT: Duration = Duration::from_secs(20);
+
+/// How often the synthetic /clock ticks between messages, in wall time.
+const CLOCK_TICK: Duration = Duration::from_millis(20);
+
 /// The player's part: publishes the messages, ticks as barriers; (played, skipped, the last
 /// lockstep state).
 fn play(
     plan: &LaunchPlan,
     messages: &[Played],
     discovery: Discovery,
-    lockstep: bool,
-    rate: f64,
+    pace: Pace,
     stop: &Shutdown,
 ) -> Result<(usize, usize, Option<Stamp>)> {
     let setup = NodeSetup::new(
@@ -311,14 +349,45 @@ fn play(
     let mut node = setup.node()?;
     let agents: Vec<String> = plan.roster.agents().map(|a| a.to_string()).collect();
     let players = players(&mut node, &agents)?;
+    let clock = match pace {
+        Pace::Recorded {
+            synthetic_clock: true,
+            ..
+        } => Some(node.publisher(&topics::CLOCK, None)?),
+        _ => None,
+    };
     let mut answers = Answers {
         estimate: node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
         idleness: node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?,
         latest: (None, None),
     };
-    // Let discovery match the nodes before the first message: latched topics would still
-    // arrive late, but volatile ones (rewards aside, none of the inputs) would not.
-    std::thread::sleep(hetpatrol_shell::HISTORY_SETTLE);
+    // The first message waits for both nodes to run: each reports on /diagnostics from its
+    // loop, once its subscriptions are up and what our publishers held is taken in. Played
+    // earlier, a free-running recording's reports queue up while its /clock (keep last 1)
+    // runs ahead, and the nodes refuse them as from the future.
+    let diagnostics = node.subscription(&topics::DIAGNOSTICS, None)?;
+    let t0 = Instant::now();
+    let mut running = std::collections::BTreeSet::new();
+    while running.len() < 2 || t0.elapsed() < hetpatrol_shell::HISTORY_SETTLE {
+        if stop.requested() {
+            bail!("stopped");
+        }
+        while let Ok(Some((d, _))) = diagnostics.inner().take() {
+            for s in d.status {
+                if ["/estimator", "/coordinator"].contains(&s.hardware_id.as_str()) {
+                    running.insert(s.hardware_id);
+                }
+            }
+        }
+        if t0.elapsed() >= NODES_START_LIMIT {
+            tracing::warn!(
+                "only {running:?} of the estimator and coordinator reported within {NODES_START_LIMIT:?}: playing anyway"
+            );
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    drop(diagnostics);
     let (mut played, mut skipped) = (0, 0);
     let mut send = |m: &Played| match players.get(&m.topic).map(|p| p.play(&m.cdr)) {
         Some(Ok(())) => played += 1,
@@ -330,7 +399,7 @@ fn play(
         None => skipped += 1,
     };
     let mut last = None;
-    if lockstep {
+    if let Pace::Lockstep = pace {
         let limit = Duration::from_secs(30);
         let (states, after) = schedule(messages)?;
         last = states.last().map(|s| s.stamp);
@@ -347,21 +416,59 @@ fn play(
         for &j in &after {
             send(&messages[j]);
         }
-    } else {
+    } else if let Pace::Recorded { rate, .. } = pace {
         let t0 = Instant::now();
         let first = messages.first().map_or(0, |m| m.log_time);
+        // The recording's time `wall` into the replay, and its /clock (never backwards).
+        let recorded_at =
+            |wall: Duration| first.saturating_add(wall.mul_f64(rate).as_nanos() as u64);
+        let mut shown = 0u64;
+        // Shows `at` on the clock unless it shows later; what it shows.
+        let mut tick = |at: u64| -> u64 {
+            if let Some(c) = &clock {
+                if at > shown {
+                    shown = at;
+                    c.publish(Clock {
+                        clock: cv::time_of(Stamp::from_nanos(
+                            i64::try_from(at).unwrap_or(i64::MAX),
+                        )),
+                    });
+                }
+            }
+            shown
+        };
         for m in messages {
             if stop.requested() {
                 bail!("stopped");
             }
             let due = Duration::from_nanos(m.log_time.saturating_sub(first)).div_f64(rate);
-            if let Some(wait) = due.checked_sub(t0.elapsed()) {
-                std::thread::sleep(wait);
+            while let Some(wait) = due.checked_sub(t0.elapsed()) {
+                if wait.is_zero() {
+                    break;
+                }
+                std::thread::sleep(wait.min(CLOCK_TICK));
+                tick(recorded_at(t0.elapsed()).min(m.log_time));
             }
+            // A message goes out with the time it was logged at already on the clock, as
+            // the recorder saw it after it was stamped.
+            tick(m.log_time);
             send(m);
         }
-        // The last estimate is due one period after the last input.
-        std::thread::sleep(Duration::from_secs(2));
+        // The last estimate is due one period after the last input: on a synthetic clock
+        // that is recorded time, which goes on to 2 s past the last message and stops there.
+        if clock.is_some() {
+            let last = messages.last().map_or(first, |m| m.log_time);
+            let end = last.saturating_add(2_000_000_000);
+            loop {
+                std::thread::sleep(CLOCK_TICK);
+                if tick(recorded_at(t0.elapsed()).min(end)) >= end {
+                    break;
+                }
+            }
+            std::thread::sleep(Duration::from_secs(1));
+        } else {
+            std::thread::sleep(Duration::from_secs(2));
+        }
     }
     tracing::info!(played, skipped, "replay played");
     Ok((played, skipped, last))

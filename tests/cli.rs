@@ -585,6 +585,115 @@ fn a_free_running_recording_replays_with_all_its_data() {
     assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
 }
 
+/// A wall-time recording (a real mission's kind) has no /clock. Replayed at 4× its pace, the
+/// player plays the recording's own time on /clock and the nodes follow it, so they age their
+/// maps by recorded seconds: the replay's metrics span the recorded mission and end with its
+/// idleness, not a quarter of it as the wall clock would give, and every sample and snapshot
+/// is admitted (domains 217 and 218).
+#[test]
+fn a_wall_time_recording_replays_faster_on_its_own_time() {
+    let dir = tmp_dir("replay-wall");
+    let p = |f: &str| dir.join(f).display().to_string();
+    let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
+    let fleet: Vec<String> = crate::util::pond_params(&pond, &starts[..4], &starts[4..])
+        .into_iter()
+        .flat_map(|o| ["-p".to_owned(), o])
+        .collect();
+    let fleet: Vec<&str> = fleet.iter().map(String::as_str).collect();
+    let (bag, live_csv, replay_csv) = (p("run.mcap"), p("live.csv"), p("replay.csv"));
+    let mut args = vec![
+        "launch",
+        "--wall-time",
+        "--duration",
+        "24",
+        "--domain",
+        "217",
+        "--quiet",
+    ];
+    args.extend([
+        "--estimator",
+        "miopic",
+        "--record",
+        &bag,
+        "--csv",
+        &live_csv,
+    ]);
+    let live_png = p("live.png");
+    args.extend(["--png", &live_png]);
+    args.extend(&fleet);
+    let live = hetpatrol(&args);
+    assert!(live.status.success(), "launch: {}", stderr(&live));
+    let replay_png = p("replay.png");
+    let mut args = vec![
+        "replay",
+        &bag,
+        "--rate",
+        "4",
+        "--domain",
+        "218",
+        "--csv",
+        &replay_csv,
+        "--png",
+        &replay_png,
+    ];
+    args.extend([
+        "-p",
+        "use_sim_time:=false",
+        "-p",
+        "lockstep:=false",
+        "-p",
+        "estimator:estimator:=miopic",
+    ]);
+    args.extend(&fleet);
+    let t0 = std::time::Instant::now();
+    let replay = hetpatrol(&args);
+    let wall = t0.elapsed().as_secs_f64();
+    assert!(replay.status.success(), "replay: {}", stderr(&replay));
+    let out = stdout(&replay);
+    let line = out
+        .lines()
+        .find_map(|l| l.strip_prefix("samples and snapshots: "))
+        .unwrap_or_else(|| panic!("no data account in: {out}"));
+    let numbers: Vec<u64> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let [recorded, admitted] = numbers[..] else {
+        panic!("{line}");
+    };
+    // 24 s at a sample per 2.5 s cell: about nine per ASV.
+    assert!(recorded >= 20, "{line}");
+    assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
+    // It played faster than recorded (24 s of mission, start-up aside).
+    assert!(wall < 24.0, "{wall} s");
+    let rows = |f: &str| crate::util::metrics_rows(&std::fs::read_to_string(f).expect("a CSV"));
+    let (live, replayed) = (rows(&live_csv), rows(&replay_csv));
+    // The replay's stamps are the recording's: its metrics end where the mission's did (the
+    // clock runs 2 s past the last message, and the coordinator reports once a second), and
+    // span the mission, not the quarter of it that passed on the wall.
+    let end = |r: &[crate::util::MetricsRow]| r.last().expect("metrics").stamp_s;
+    let (a, b) = (end(&live), end(&replayed));
+    assert!(
+        (b - a).abs() <= 3.0,
+        "the replay's metrics end at {b:.1}, the mission's at {a:.1}"
+    );
+    let span = |r: &[crate::util::MetricsRow]| end(r) - r[0].stamp_s;
+    let (a, b) = (span(&live), span(&replayed));
+    assert!(
+        b >= 0.8 * a,
+        "the replay's metrics span {b:.1} s of the {a:.1} s recorded"
+    );
+    // Idleness ages by recorded seconds: the end of the replay is where the mission ended.
+    let (a, b) = (
+        live.last().expect("metrics").mean_asv_idleness,
+        replayed.last().expect("metrics").mean_asv_idleness,
+    );
+    assert!(
+        (b - a).abs() <= 0.2 * a,
+        "mean ASV idleness {b} at the replay's end, {a} at the mission's"
+    );
+}
+
 /// One HTTP GET on loopback: the status line and the body.
 fn http_get(addr: &str, path: &str) -> Option<(String, Vec<u8>)> {
     use std::io::{Read, Write};
