@@ -1,131 +1,13 @@
-//! The fleet across a faulty radio link: the world and the vehicles on a host of their own
-//! (`launch --lake-host`, a private network namespace), the estimator and coordinator on the
-//! shore, and a relay between them that loses, repeats, reorders and partitions.
+//! The fleet under crashes: nodes killed, stopped and continued, restarted by the launcher.
+//! (The radio link's faults, loss to a partition, have a test binary of their own:
+//! `tests/partition.rs`.)
 //!
-//! Domain ids 220…229 (their RTPS ports sit above the kernel's ephemeral range, so no
+//! Domain ids 221…224 (their RTPS ports sit above the kernel's ephemeral range, so no
 //! socket of another test can take one by chance).
 #![allow(clippy::unwrap_used)]
 use std::process::Command;
 
-use serde_json::Value;
-
-/// A wall-time fleet on the pond across the link `link`, for `duration_s`; returns the
-/// report and stdout, or `None` where no network namespace can be made (not root).
-fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value, String)> {
-    if hetpatrol_radio::Host::new("probe").is_err() {
-        eprintln!("skipped: a lake host needs a private network namespace (root)");
-        return None;
-    }
-    let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
-    let dir = crate::util::tmp_dir("link");
-    let report = dir.join("report.json");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
-    cmd.args([
-        "launch",
-        "--processes",
-        "--lake-host",
-        "--wall-time",
-        "--quiet",
-    ])
-    .args(["--estimator", "miopic", "--domain", &domain.to_string()])
-    .args(["--duration", &duration_s.to_string()])
-    .arg("--report")
-    .arg(&report)
-    .arg("--csv")
-    .arg(dir.join("link.csv"))
-    .arg("--png")
-    .arg(dir.join("link.png"));
-    for l in link {
-        cmd.args(["--link", l]);
-    }
-    for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..])
-        .into_iter()
-        .chain(["vehicle_timeout_s:=2.0".to_owned()])
-    {
-        cmd.args(["-p", &o]);
-    }
-    let out = cmd.env("HETPATROL_LOG", "warn").output().unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "launch failed: {stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let mut r: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
-    r["csv"] = Value::from(dir.join("link.csv").display().to_string());
-    Some((r, stdout))
-}
-
-#[test]
-fn nothing_is_lost_across_loss_duplication_reordering_and_a_30_s_partition() {
-    // 8 s clean while the fleet finds itself; 17 s of 30% loss with 5% duplicates and 5%
-    // reordering; a 30 s partition; 20 s healed and clean.
-    let Some((r, stdout)) = across_the_link(
-        220,
-        75,
-        &["8:loss=0.3,dup=0.05,reorder=0.05", "25:down", "55:up,clear"],
-    ) else {
-        return;
-    };
-    let link = &r["link"];
-    let n = |k: &str| link[k].as_u64().unwrap();
-    // The faults happened.
-    assert!(n("lost") > 100, "{stdout}");
-    assert!(n("blocked") > 100, "{stdout}");
-    assert!(n("duplicated") > 10 && n("reordered") > 10, "{stdout}");
-    // Every sample and snapshot the world published reached the estimator, once.
-    let d = &r["delivery"];
-    assert!(d.is_object(), "no delivery account: {stdout}");
-    assert_eq!(d["missing"].as_u64(), Some(0), "{stdout}");
-    let lines = d["lines"].as_array().unwrap();
-    assert_eq!(lines.len(), 5, "4 ASVs and a drone: {stdout}");
-    for l in lines {
-        // 75 s at one sample per 2.5 s cell: about 30 per ASV; the drone snaps more often.
-        assert!(l["published"].as_u64().unwrap() >= 20, "{l}");
-    }
-    // The partition cut the vehicles off: the shore counted none online during it.
-    let rows =
-        crate::util::metrics_rows(&std::fs::read_to_string(r["csv"].as_str().unwrap()).unwrap());
-    let (down, up) = (unix_of(&stdout, "25.0"), unix_of(&stdout, "55.0"));
-    let cut: Vec<u32> = online_between(&rows, down + 4.0, up)
-        .into_iter()
-        .map(|(a, _)| a)
-        .collect();
-    assert!(!cut.is_empty() && cut.iter().all(|&a| a == 0), "{cut:?}");
-    // After the heal every vehicle is back within a bounded time.
-    let rec = r["recoveries"].as_array().unwrap();
-    assert_eq!(rec.len(), 1, "{stdout}");
-    let after = rec[0]["recovered_after_s"].as_f64();
-    assert!(
-        after.is_some_and(|s| s < 15.0),
-        "recovery {after:?}: {stdout}"
-    );
-    println!("{stdout}");
-}
-
-/// The unix time of the link change at `at` seconds, from the launcher's
-/// `link 25.0 s (unix 1797530146.216): down` line.
-fn unix_of(stdout: &str, at: &str) -> f64 {
-    let prefix = format!("link {at} s (unix ");
-    let l = stdout
-        .lines()
-        .find(|l| l.starts_with(&prefix))
-        .unwrap_or_else(|| panic!("no change at {at} s: {stdout}"));
-    l[prefix.len()..]
-        .split(')')
-        .next()
-        .unwrap()
-        .parse()
-        .unwrap()
-}
-
-/// `(asvs_online, drones_online)` of the rows stamped in `a..b` (unix seconds).
-fn online_between(rows: &[crate::util::MetricsRow], a: f64, b: f64) -> Vec<(u32, u32)> {
-    rows.iter()
-        .filter(|r| (a..b).contains(&r.stamp_s))
-        .map(|r| (r.asvs_online, r.drones_online))
-        .collect()
-}
+use crate::util::online_between;
 
 /// A supervised wall-time launch on the pond, one process per node, each node that dies
 /// started again after `respawn_delay` s (vehicles silent for 2 s are taken offline); returns

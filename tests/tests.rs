@@ -21,8 +21,8 @@ mod fuzz;
 // identical to the headless fleet, any start order, latched topics, malformed input.
 mod dds;
 
-// The fleet split over two hosts joined by a faulty radio link (loss, duplication,
-// reordering, a partition): nothing lost on reliable topics, a bounded recovery.
+// Crashes: nodes killed, stopped and continued, and restarted by the launcher. (The faulty
+// radio link between two hosts is `tests/partition.rs`, a binary of its own.)
 mod faults;
 
 // A real ROS 2 peer: rclpy from PyPI (HETPATROL_ROS_PYTHON, see scripts/setup-ros-venv) reads

@@ -271,3 +271,11 @@ impl Supervised {
         (status, lines, wall)
     }
 }
+
+/// `(asvs_online, drones_online)` of the rows stamped in `a..b` (unix seconds).
+pub fn online_between(rows: &[MetricsRow], a: f64, b: f64) -> Vec<(u32, u32)> {
+    rows.iter()
+        .filter(|r| (a..b).contains(&r.stamp_s))
+        .map(|r| (r.asvs_online, r.drones_online))
+        .collect()
+}

@@ -2,20 +2,22 @@
 DDS QoS profiles of the [`QosClass`]es in `hetpatrol_msgs::topics`, which owns the table of
 which topic uses which.
 
-A publisher always uses its topic's class. A subscription usually does too, with one
-exception: sensor data and `/tf`. In lockstep the world waits for every sample and pose of a
-state, so one published in the instant before two endpoints match must not be lost: those
-subscriptions then ask for the publisher's history (reliable, transient local). Free running,
-a subscriber must also match a real vehicle's volatile publisher (a tf2 broadcaster is
-reliable and volatile), which a transient-local subscription never does (a stricter
-subscriber than publisher never matches, REP-2003): those subscriptions are then reliable and
-volatile.
+A publisher always uses its topic's class. A subscription usually does too, with the
+exceptions of sensor data, `/tf` and the claims. In lockstep the world waits for every
+sample, pose and claim of a state, so one published in the instant before two endpoints match
+must not be lost: those subscriptions then ask for the publisher's history (reliable,
+transient local). Free running, a subscriber must also match a real vehicle's volatile
+publisher (a tf2 broadcaster is reliable and volatile), which a transient-local subscription
+never does (a stricter subscriber than publisher never matches, REP-2003); poses and claims
+are sent again every period anyway: those subscriptions are then reliable and volatile.
 
-Free running, a transient-local `/tf` subscription also failed to come back after a 30 s
-partition of the radio link when both hosts were loaded (RustDDS 0.15.1: the world's samples,
-read volatile, resumed at once; its poses never did in the 20 s that followed, 2 runs in 2 on
-a loaded 2-core machine). Read volatile, they resume within a second of the heal
-(`tests/faults.rs`).
+Free running, a transient-local subscription across a radio link also failed, now and then,
+to come back after a 30 s partition when both hosts were loaded (RustDDS 0.15.1): the
+coordinator's `/tf` never did in the 20 s after the heal in 2 runs of 2, and with `/tf` read
+volatile, one ASV's claims did not in 1 run of 2, while the samples, read volatile, resumed
+at once in every run. Read volatile, they all resume within a second of the heal
+(`tests/partition.rs`). The latched map-class topics stay transient local: a node that starts
+late must still get the map and the latest maps.
 */
 use std::time::Duration;
 
@@ -87,10 +89,18 @@ pub fn subscription(class: QosClass, lockstep: bool) -> QosProfile {
             for_class(class).durability(DdsDurability::Volatile)
         }
         // Reader history is not part of QoS matching; a deep one keeps one writer's claim
-        // from replacing another's before the node takes it.
-        QosClass::Command => for_class(class).history(History::KeepLast {
-            depth: COMMAND_READER_DEPTH,
-        }),
+        // from replacing another's before the node takes it. Free running, every claim is
+        // sent again each heartbeat, so nothing needs the writer's history.
+        QosClass::Command => {
+            let p = for_class(class).history(History::KeepLast {
+                depth: COMMAND_READER_DEPTH,
+            });
+            if lockstep {
+                p
+            } else {
+                p.durability(DdsDurability::Volatile)
+            }
+        }
         _ => for_class(class),
     }
 }
@@ -155,6 +165,18 @@ mod tests {
         );
         assert_eq!(
             subscription(QosClass::Command, true).history,
+            History::KeepLast {
+                depth: COMMAND_READER_DEPTH
+            }
+        );
+        assert_eq!(
+            subscription(QosClass::Command, true).durability,
+            DdsDurability::TransientLocal
+        );
+        let free = subscription(QosClass::Command, false);
+        assert_eq!(free.durability, DdsDurability::Volatile);
+        assert_eq!(
+            free.history,
             History::KeepLast {
                 depth: COMMAND_READER_DEPTH
             }
