@@ -567,11 +567,22 @@ fn a_free_running_recording_replays_with_all_its_data() {
     args.extend(free);
     let replay = hetpatrol(&args);
     assert!(replay.status.success(), "replay: {}", stderr(&replay));
-    let out = stdout(&replay);
+    let (recorded, admitted, line) = data_account(&replay);
+    // 20 sim minutes: about ten moves of 102 s for each of 4 ASVs, a sample each, and the
+    // drone's photos.
+    assert!(recorded >= 20, "{line}");
+    assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
+}
+
+/// The closing data account of a replay (`samples and snapshots: 45 recorded, 45 admitted
+/// …`): (recorded, admitted, the line).
+fn data_account(replay: &std::process::Output) -> (u64, u64, String) {
+    let out = stdout(replay);
     let line = out
         .lines()
         .find_map(|l| l.strip_prefix("samples and snapshots: "))
-        .unwrap_or_else(|| panic!("no data account in: {out}"));
+        .unwrap_or_else(|| panic!("no data account in: {out}"))
+        .to_owned();
     let numbers: Vec<u64> = line
         .split(|c: char| !c.is_ascii_digit())
         .filter_map(|w| w.parse().ok())
@@ -579,10 +590,7 @@ fn a_free_running_recording_replays_with_all_its_data() {
     let [recorded, admitted] = numbers[..] else {
         panic!("{line}");
     };
-    // 20 sim minutes: about ten moves of 102 s for each of 4 ASVs, a sample each, and the
-    // drone's photos.
-    assert!(recorded >= 20, "{line}");
-    assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
+    (recorded, admitted, line)
 }
 
 /// A wall-time recording (a real mission's kind) has no /clock. Replayed at 4× its pace, the
@@ -649,18 +657,7 @@ fn a_wall_time_recording_replays_faster_on_its_own_time() {
     let replay = hetpatrol(&args);
     let wall = t0.elapsed().as_secs_f64();
     assert!(replay.status.success(), "replay: {}", stderr(&replay));
-    let out = stdout(&replay);
-    let line = out
-        .lines()
-        .find_map(|l| l.strip_prefix("samples and snapshots: "))
-        .unwrap_or_else(|| panic!("no data account in: {out}"));
-    let numbers: Vec<u64> = line
-        .split(|c: char| !c.is_ascii_digit())
-        .filter_map(|w| w.parse().ok())
-        .collect();
-    let [recorded, admitted] = numbers[..] else {
-        panic!("{line}");
-    };
+    let (recorded, admitted, line) = data_account(&replay);
     // 24 s at a sample per 2.5 s cell: about nine per ASV.
     assert!(recorded >= 20, "{line}");
     assert_eq!(admitted, recorded, "{line}\n{}", stderr(&replay));
