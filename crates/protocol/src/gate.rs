@@ -122,6 +122,23 @@ impl<T> TimeGate<T> {
         self.held.push(report);
         Ok(())
     }
+
+    /// [`TimeGate::hold`], refusing a report that one already held is the `same` as: the
+    /// same message twice before the time is known (a repeat, or a restarted node's copy of
+    /// it from a publisher's history beside the live one). Refused here, as it arrives, the
+    /// repeat is told from the report it came with, not from the clock that released both.
+    ///
+    /// # Errors
+    /// [`RejectKind::Duplicate`] for a report already held; as [`TimeGate::hold`].
+    pub fn hold_once(&mut self, report: T, same: impl Fn(&T, &T) -> bool) -> Result<(), Reject> {
+        if self.held.iter().any(|h| same(h, &report)) {
+            return Err(Reject::new(
+                RejectKind::Duplicate,
+                "the same report already waits for the fleet's time",
+            ));
+        }
+        self.hold(report)
+    }
 }
 
 /// The planners' gate: whole pose messages wait, and each pose is checked on its own.
@@ -163,6 +180,24 @@ mod tests {
 
     use super::*;
     use crate::AgentId;
+
+    #[test]
+    fn a_report_held_twice_is_refused_the_second_time() {
+        let mut g: TimeGate<(u32, u32)> = TimeGate::new(5.0);
+        let same = |a: &(u32, u32), b: &(u32, u32)| a == b;
+        assert!(g.hold_once((0, 1), same).is_ok());
+        assert!(g.hold_once((0, 2), same).is_ok());
+        assert_eq!(
+            g.hold_once((0, 1), same).unwrap_err().kind,
+            RejectKind::Duplicate
+        );
+        g.advance(Stamp::from_secs_f64(1.0));
+        assert_eq!(
+            g.take_held(),
+            vec![(0, 1), (0, 2)],
+            "one copy each, in order"
+        );
+    }
 
     fn pose(t: f64) -> VehiclePose {
         VehiclePose {

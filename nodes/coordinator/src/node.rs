@@ -144,6 +144,19 @@ enum Held {
     Snapshot(SnapshotReport),
 }
 
+impl Held {
+    /// Whether two held reports are one message (its vehicle and sequence number).
+    fn same(a: &Held, b: &Held) -> bool {
+        match (a, b) {
+            (Held::Sample(x), Held::Sample(y)) => (x.agent, x.sequence) == (y.agent, y.sequence),
+            (Held::Snapshot(x), Held::Snapshot(y)) => {
+                (x.agent, x.sequence) == (y.agent, y.sequence)
+            }
+            _ => false,
+        }
+    }
+}
+
 /// The coordinator's handler.
 #[derive(Debug)]
 pub struct CoordinatorNode {
@@ -445,7 +458,7 @@ impl CoordinatorNode {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold(Held::Sample(*s));
+            return self.gate.hold_once(Held::Sample(*s), Held::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_sample(&self.map, s.sample.cell);
@@ -463,7 +476,7 @@ impl CoordinatorNode {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.cfg.camera, self.cfg.camera_side)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold(Held::Snapshot(s.clone()));
+            return self.gate.hold_once(Held::Snapshot(s.clone()), Held::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_snapshot(&self.map, s.patch.centre);
@@ -1103,7 +1116,7 @@ mod tests {
             let mut want = Vec::new();
             let mut got = Vec::new();
             for (i, &cell) in clean.iter().enumerate() {
-                for &(b, _) in noise.iter().filter(|n| n.1 % clean.len() == i) {
+                for (k, &(b, _)) in noise.iter().enumerate().filter(|(_, n)| n.1 % clean.len() == i) {
                     let t = 1.0 + i as f64;
                     want.push(match b {
                         Bad::StrangerPose => {
@@ -1123,7 +1136,10 @@ mod tests {
                             RejectKind::OffMap
                         }
                         Bad::FutureSample => {
-                            fuzzed.handle(CoordinatorInput::Sample(&sample(0, 9_998, t + 1e5, 1, 1)), &mut got);
+                            // Each its own message: one sent twice before any time is known
+                            // is a repeat (`TimeGate::hold_once`), not a second future one.
+                            let seq = 9_000 + k as u32;
+                            fuzzed.handle(CoordinatorInput::Sample(&sample(0, seq, t + 1e5, 1, 1)), &mut got);
                             RejectKind::Future
                         }
                         Bad::Replay if i > 0 => {

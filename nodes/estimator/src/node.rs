@@ -69,6 +69,19 @@ enum Held {
     Snapshot(SnapshotReport),
 }
 
+impl Held {
+    /// Whether two held reports are one message (its vehicle and sequence number).
+    fn same(a: &Held, b: &Held) -> bool {
+        match (a, b) {
+            (Held::Sample(x), Held::Sample(y)) => (x.agent, x.sequence) == (y.agent, y.sequence),
+            (Held::Snapshot(x), Held::Snapshot(y)) => {
+                (x.agent, x.sequence) == (y.agent, y.sequence)
+            }
+            _ => false,
+        }
+    }
+}
+
 /// The estimator's handler.
 pub struct EstimatorNode {
     map: Arc<GridMap>,
@@ -254,7 +267,7 @@ impl EstimatorNode {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold(Held::Sample(*s));
+            return self.gate.hold_once(Held::Sample(*s), Held::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs.ingest_sample(&self.map, s);
@@ -266,7 +279,7 @@ impl EstimatorNode {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.camera.kind(), self.side)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold(Held::Snapshot(s.clone()));
+            return self.gate.hold_once(Held::Snapshot(s.clone()), Held::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs
