@@ -476,13 +476,7 @@ impl RosNode {
         loop {
             let mut busy = false;
             for (i, (_, sub)) in subs.iter().enumerate() {
-                loop {
-                    let m = match sub.subscription.take() {
-                        Ok(Some((m, _))) => Ok(m),
-                        Ok(None) => break,
-                        Err(e) => Err(e.to_string()),
-                    };
-                    got[i].push(m);
+                if sub.take_arrived(&mut got[i]) {
                     last[i] = Some(Instant::now());
                 }
                 let waiting = match last[i] {
@@ -585,17 +579,8 @@ impl<T: DeserializeOwned + 'static> In<T> {
         let mut last = t0;
         let mut got = Vec::new();
         while t0.elapsed() < limit {
-            match self.subscription.take() {
-                Ok(Some((m, _))) => {
-                    got.push(Ok(m));
-                    last = Instant::now();
-                    continue;
-                }
-                Ok(None) => {}
-                Err(e) => {
-                    got.push(Err(e.to_string()));
-                    last = Instant::now();
-                }
+            if self.take_arrived(&mut got) {
+                last = Instant::now();
             }
             if last.elapsed() >= quiet {
                 break;
@@ -603,6 +588,23 @@ impl<T: DeserializeOwned + 'static> In<T> {
             std::thread::sleep(Duration::from_millis(5));
         }
         got
+    }
+
+    /// Takes what has arrived, without waiting, into `got`, up to the first message that does
+    /// not decode (returned as an error, for the caller to count); whether anything came.
+    pub fn take_arrived(&self, got: &mut Vec<Result<T, String>>) -> bool {
+        let before = got.len();
+        loop {
+            match self.subscription.take() {
+                Ok(Some((m, _))) => got.push(Ok(m)),
+                Ok(None) => break,
+                Err(e) => {
+                    got.push(Err(e.to_string()));
+                    break;
+                }
+            }
+        }
+        got.len() > before
     }
 }
 
