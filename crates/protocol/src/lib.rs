@@ -19,6 +19,8 @@
 //!   heartbeat, a bridged autopilot's fixes.
 //! * [`Guidance`] — a guided planner's latest estimate and idleness map, by stamp.
 //! * [`AwakeClock`] — wall time less the node's own stalls, which peers' silence is judged by.
+//! * [`StreamWatch`] — which vehicles' reliable streams have gone silent and are read again
+//!   from their publisher's history.
 //!
 //! ```
 //! use hetpatrol_protocol::{AgentId, Kinematics, Stamp};
@@ -43,6 +45,7 @@ mod kinematics;
 mod reject;
 mod reports;
 mod roster;
+mod silence;
 mod stamp;
 
 pub use agent::{AgentId, AgentKind};
@@ -59,4 +62,5 @@ pub use kinematics::{
 pub use reject::{Reject, RejectKind};
 pub use reports::{Claim, Goal, SampleReport, SnapshotReport, VehiclePose, Watermarks};
 pub use roster::Roster;
+pub use silence::{Origin, StreamWatch, REREAD_BACKOFF_MAX_S, SILENT_INTERVALS, SILENT_MIN_S};
 pub use stamp::Stamp;
