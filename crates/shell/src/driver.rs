@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use futures::stream::{select_all, LocalBoxStream, StreamExt};
-use hetpatrol_protocol::Stamp;
+use hetpatrol_protocol::{Origin, Stamp};
 use serde::de::DeserializeOwned;
 
 use crate::{Error, In, Services, Shutdown};
@@ -55,15 +55,35 @@ impl<'a, I: 'a> Inputs<'a, I> {
 
     /// Adds a subscription, each message mapped by `f` (and counted for the diagnostics).
     pub fn add<T: DeserializeOwned + 'static>(&mut self, sub: &'a In<T>, f: impl Fn(T) -> I + 'a) {
+        self.add_with_origin(sub, move |m, _| f(m));
+    }
+
+    /// Adds a subscription, each message mapped by `f` with where it came from (for a node
+    /// that watches its streams for gaps: [`hetpatrol_protocol::StreamWatch`]).
+    pub fn add_with_origin<T: DeserializeOwned + 'static>(
+        &mut self,
+        sub: &'a In<T>,
+        f: impl Fn(T, Origin) -> I + 'a,
+    ) {
         let topic = sub.topic().to_owned();
         let taken = sub.counter().clone();
+        let stall_after = sub.stall_after();
+        if let Some(n) = stall_after {
+            tracing::warn!(
+                topic,
+                "fault injected: the subscription stalls after {n} messages"
+            );
+        }
+        let mut passed = 0u64;
         self.streams.push(
             sub.inner()
                 .async_stream()
                 .map(move |r| match r {
-                    Ok((m, _)) => {
+                    Ok(_) if stall_after.is_some_and(|n| passed >= n) => Incoming::Tick,
+                    Ok((m, info)) => {
+                        passed += 1;
                         taken.bump();
-                        Incoming::Msg(f(m))
+                        Incoming::Msg(f(m, crate::origin(&info)))
                     }
                     Err(e) => Incoming::Undecodable {
                         topic: topic.clone(),

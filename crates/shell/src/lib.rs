@@ -55,7 +55,7 @@ pub use args::{expand, normalise_namespace, resolve, RosArgs};
 pub use context::{Discovery, Range, MAX_DOMAIN_ID};
 pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
 pub use history::{Recovered, Recovery, HISTORY_SETTLE};
-pub use node::{ros_name, In, NodeSetup, Out, RosNode};
+pub use node::{origin, ros_name, Arrived, In, NodeSetup, Out, RosNode};
 pub use parameters::ParameterTable;
 pub use runtime::{
     init_logging, init_test_logging, node_main, node_main_with, quiet_dds_logs, Counter, Rejects,

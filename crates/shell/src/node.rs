@@ -2,15 +2,16 @@
 A node: its setup from the command line, and the DDS entities it creates from the typed
 topics of `hetpatrol_msgs::topics`.
 */
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::time::{Duration, Instant};
 
 use hetpatrol_msgs::topics::{Scope, Topic};
 use hetpatrol_msgs::RosType;
 use hetpatrol_params::ParamsFile;
+use hetpatrol_protocol::Origin;
 use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
-    Subscription,
+    Context, MessageInfo, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher,
+    QosProfile, Subscription,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -40,6 +41,11 @@ pub struct NodeSetup {
     /// Told once the node's participant exists (a launcher orders participant creation with
     /// it; see [`NodeSetup::node`]).
     pub ready: Option<std::sync::mpsc::Sender<()>>,
+    /// Fault injection, for tests and drills: each live subscription to one of these topics
+    /// (full names) passes on its first `n` messages and drops every later one, as a reliable
+    /// reader that RustDDS left stalled does (README, "Limits"). Subscriptions to a
+    /// publisher's history ([`RosNode::history`]) are left alone. Empty by default.
+    pub stalls: BTreeMap<String, u64>,
 }
 
 impl NodeSetup {
@@ -60,6 +66,7 @@ impl NodeSetup {
             shutdown,
             rejects: Rejects::default(),
             ready: None,
+            stalls: BTreeMap::new(),
         })
     }
 
@@ -100,6 +107,7 @@ impl NodeSetup {
             shutdown: Shutdown::on_ctrl_c(),
             rejects: Rejects::default(),
             ready: None,
+            stalls: BTreeMap::new(),
         })
     }
 
@@ -186,6 +194,7 @@ impl NodeSetup {
             published: BTreeSet::new(),
             read_reliably: BTreeSet::new(),
             node_name,
+            stalls: self.stalls.clone(),
         })
     }
 }
@@ -222,6 +231,7 @@ pub struct RosNode {
     published: BTreeSet<String>,
     read_reliably: BTreeSet<String>,
     node_name: NodeName,
+    stalls: BTreeMap<String, u64>,
 }
 
 impl RosNode {
@@ -361,7 +371,9 @@ impl RosNode {
         agent: Option<&str>,
     ) -> Result<In<T>, Error> {
         let qos = qos::subscription(topic.qos, self.lockstep);
-        self.subscription_with(topic, agent, qos)
+        let mut sub = self.subscription_with(topic, agent, qos)?;
+        sub.stall_after = self.stalls.get(&sub.topic).copied();
+        Ok(sub)
     }
 
     /// [`RosNode::subscription`] with an explicit QoS (to match a known publisher).
@@ -400,6 +412,7 @@ impl RosNode {
             subscription,
             traffic: self.traffic.counter(false, &full),
             topic: full,
+            stall_after: None,
         })
     }
 
@@ -438,7 +451,7 @@ impl RosNode {
         topic: &Topic<T>,
         agents: &[hetpatrol_protocol::AgentId],
         settle: Duration,
-        mut f: impl FnMut(hetpatrol_protocol::AgentId, Result<T, String>),
+        mut f: impl FnMut(hetpatrol_protocol::AgentId, Arrived<T>),
     ) -> Result<usize, Error> {
         let subs = agents
             .iter()
@@ -446,21 +459,13 @@ impl RosNode {
             .collect::<Result<Vec<_>, Error>>()?;
         let names = subs
             .iter()
-            .map(|(_, s)| Ok(ros_name(s.topic())?.to_dds_name("rt", &self.node_name, "")))
-            .collect::<Result<Vec<String>, Error>>()?;
+            .map(|(_, s)| s.topic().to_owned())
+            .collect::<Vec<String>>();
         let t0 = Instant::now();
-        let durable = |w: &rustdds::discovery::DiscoveredWriterData, name: &str| {
-            w.publication_topic_data.topic_name == name
-                && matches!(
-                    w.publication_topic_data.durability,
-                    Some(rustdds::policy::Durability::TransientLocal)
-                )
-        };
         let mut known = vec![false; subs.len()];
         loop {
-            let writers = self.context.domain_participant().discovered_writers();
-            for (k, name) in known.iter_mut().zip(&names) {
-                *k = *k || writers.iter().any(|w| durable(w, name));
+            for (k, now) in known.iter_mut().zip(self.histories_known(&names)?) {
+                *k = *k || now;
             }
             let waited = t0.elapsed();
             if (waited >= settle && known.iter().all(|k| *k)) || waited >= HISTORY_DISCOVERY_LIMIT {
@@ -470,7 +475,7 @@ impl RosNode {
         }
         // Every subscription at once: a publisher known to discovery may still need a few
         // heartbeats to learn of this reader and send what it holds.
-        let mut got: Vec<Vec<Result<T, String>>> = subs.iter().map(|_| Vec::new()).collect();
+        let mut got: Vec<Vec<Arrived<T>>> = subs.iter().map(|_| Vec::new()).collect();
         let mut last: Vec<Option<Instant>> = vec![None; subs.len()];
         let started = Instant::now();
         loop {
@@ -498,6 +503,31 @@ impl RosNode {
             }
         }
         Ok(n)
+    }
+
+    /// For each resolved topic name of `topics`, whether discovery knows a transient-local
+    /// publisher of it, whose history a [`RosNode::history`] subscription would receive.
+    ///
+    /// # Errors
+    /// [`Error::Args`] for a name that is not a valid ROS name.
+    pub fn histories_known(&self, topics: &[String]) -> Result<Vec<bool>, Error> {
+        let names = topics
+            .iter()
+            .map(|t| Ok(ros_name(t)?.to_dds_name("rt", &self.node_name, "")))
+            .collect::<Result<Vec<String>, Error>>()?;
+        let writers = self.context.domain_participant().discovered_writers();
+        Ok(names
+            .iter()
+            .map(|name| {
+                writers.iter().any(|w| {
+                    w.publication_topic_data.topic_name == *name
+                        && matches!(
+                            w.publication_topic_data.durability,
+                            Some(rustdds::policy::Durability::TransientLocal)
+                        )
+                })
+            })
+            .collect())
     }
 
     /// The underlying ros2-client node.
@@ -548,11 +578,24 @@ impl<T: Serialize + std::fmt::Debug> Out<T> {
     }
 }
 
+/// A message taken from a subscription, with where it came from, or why it did not decode.
+pub type Arrived<T> = Result<(T, Origin), String>;
+
+/// Where a received message came from: its publisher and the publisher's own count of it.
+pub fn origin(info: &MessageInfo) -> Origin {
+    Origin {
+        publisher: info.publisher_gid().to_bytes16(),
+        number: info.sequence_number(),
+    }
+}
+
 /// A subscription that knows its topic's name.
 pub struct In<T> {
     subscription: Subscription<T>,
     topic: String,
     traffic: Counter,
+    /// Injected fault: messages after this many are dropped ([`NodeSetup::stalls`]).
+    stall_after: Option<u64>,
 }
 
 impl<T: DeserializeOwned + 'static> In<T> {
@@ -571,10 +614,16 @@ impl<T: DeserializeOwned + 'static> In<T> {
         &self.traffic
     }
 
+    /// After how many messages an injected fault stalls this subscription
+    /// ([`NodeSetup::stalls`]), if one does.
+    pub fn stall_after(&self) -> Option<u64> {
+        self.stall_after
+    }
+
     /// Takes everything that arrives until the topic has been quiet for `quiet`, or `limit`
     /// has passed. Messages that do not decode are returned as errors, for the caller to
     /// count.
-    pub fn drain(&self, quiet: Duration, limit: Duration) -> Vec<Result<T, String>> {
+    pub fn drain(&self, quiet: Duration, limit: Duration) -> Vec<Arrived<T>> {
         let t0 = Instant::now();
         let mut last = t0;
         let mut got = Vec::new();
@@ -592,11 +641,11 @@ impl<T: DeserializeOwned + 'static> In<T> {
 
     /// Takes what has arrived, without waiting, into `got`, up to the first message that does
     /// not decode (returned as an error, for the caller to count); whether anything came.
-    pub fn take_arrived(&self, got: &mut Vec<Result<T, String>>) -> bool {
+    pub fn take_arrived(&self, got: &mut Vec<Arrived<T>>) -> bool {
         let before = got.len();
         loop {
             match self.subscription.take() {
-                Ok(Some((m, _))) => got.push(Ok(m)),
+                Ok(Some((m, info))) => got.push(Ok((m, origin(&info)))),
                 Ok(None) => break,
                 Err(e) => {
                     got.push(Err(e.to_string()));

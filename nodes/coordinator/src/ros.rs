@@ -30,7 +30,7 @@ use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::std_msgs::{Float32MultiArray, Header, FRAME_MAP};
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
+use hetpatrol_protocol::{AgentId, AgentKind, Origin, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
@@ -46,8 +46,8 @@ use crate::{
 
 enum In {
     Tf(TFMessage),
-    Sample(AgentId, WaterSample),
-    Snapshot(AgentId, DroneSnapshot),
+    Sample(AgentId, WaterSample, Origin),
+    Snapshot(AgentId, DroneSnapshot, Origin),
     Time(TimeMsg),
     Estimate(Image),
     Truth(Float32MultiArray),
@@ -192,11 +192,11 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     inputs.add(&tf, In::Tf);
     for (a, s) in &samples {
         let a = *a;
-        inputs.add(s, move |m| In::Sample(a, m));
+        inputs.add_with_origin(s, move |m, o| In::Sample(a, m, o));
     }
     for (a, s) in &snapshots {
         let a = *a;
-        inputs.add(s, move |m| In::Snapshot(a, m));
+        inputs.add_with_origin(s, move |m, o| In::Snapshot(a, m, o));
     }
     inputs.add(&estimates, In::Estimate);
     inputs.add(&truths, In::Truth);
@@ -217,11 +217,11 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
     // taken, so a repeat is rebuilt from them rather than kept.
     let mut answered: Option<Stamp> = None;
     inputs.run(&setup.shutdown, |item| {
-        let mut key: Option<(AgentId, u32)> = None;
+        let mut live: Option<(AgentId, Origin)> = None;
         // Which topic a refusal by the core is about.
         let from = match &item {
             Incoming::Msg(In::Tf(_)) => topics::TF.name,
-            Incoming::Msg(In::Sample(a, _) | In::Snapshot(a, _)) => topic(a),
+            Incoming::Msg(In::Sample(a, ..) | In::Snapshot(a, ..)) => topic(a),
             Incoming::Msg(In::Time(TimeMsg::Tick(_))) => topics::LOCKSTEP_TICK.name,
             Incoming::Msg(In::Estimate(_)) => topics::IMPORTANCE_ESTIMATE_IMAGE.name,
             Incoming::Msg(In::Truth(_)) => topics::GROUND_TRUTH.name,
@@ -243,22 +243,26 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                     core.handle(CoordinatorInput::Poses(&ps), &mut out);
                 }
             }
-            Incoming::Msg(In::Sample(a, m)) => {
+            Incoming::Msg(In::Sample(a, m, o)) => {
+                live = Some((a, o));
                 match cv::sample_from_msg(&georef, &m, a, |v| poses.get(&v).copied()) {
                     Ok(s) => {
-                        key = Some((s.agent, s.sequence));
                         core.handle(CoordinatorInput::Sample(&s), &mut out);
                     }
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
+                recovery.heard(a, o);
             }
-            Incoming::Msg(In::Snapshot(a, m)) => match cv::snapshot_from_msg(&map, &m, a) {
-                Ok(s) => {
-                    key = Some((s.agent, s.sequence));
-                    core.handle(CoordinatorInput::Snapshot(&s), &mut out);
+            Incoming::Msg(In::Snapshot(a, m, o)) => {
+                live = Some((a, o));
+                match cv::snapshot_from_msg(&map, &m, a) {
+                    Ok(s) => {
+                        core.handle(CoordinatorInput::Snapshot(&s), &mut out);
+                    }
+                    Err(r) => rejects.refuse(&name, from, &r),
                 }
-                Err(r) => rejects.refuse(&name, from, &r),
-            },
+                recovery.heard(a, o);
+            }
             Incoming::Msg(In::Time(TimeMsg::Tick(m))) => match cv::watermarks_from_msg(&m) {
                 // The world repeats a state it still waits on: our maps of it go again,
                 // unchanged (the metrics do not: they are a record, once per state).
@@ -292,6 +296,18 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
         }
         core.handle(CoordinatorInput::Wall(wall.secs()), &mut out);
         if !lockstep {
+            // A stalled stream read again: what it brings is handled before the clock moves.
+            let mut reread = Vec::new();
+            recovery.reread(&mut node, &georef, &map, &rejects, &name, |r| match r {
+                Recovered::Sample(s) => core.handle(CoordinatorInput::Sample(&s), &mut reread),
+                Recovered::Snapshot(s) => core.handle(CoordinatorInput::Snapshot(&s), &mut reread),
+            });
+            for o in reread {
+                match o {
+                    CoordinatorOutput::Rejected(r) => rejects.refuse(&name, "(history)", &r),
+                    o => out.push(o),
+                }
+            }
             let now = if sim_time { sim_now } else { Some(wall.now()) };
             if let Some(now) = now {
                 core.handle(CoordinatorInput::Time(now), &mut out);
@@ -336,7 +352,8 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
                 }
                 CoordinatorOutput::Rejoined(a) => tracing::info!(node = %name, "{a} is back"),
                 CoordinatorOutput::Rejected(r)
-                    if r.kind == RejectKind::Duplicate && recovery.forgive(key) => {}
+                    if r.kind == RejectKind::Duplicate
+                        && live.is_some_and(|(a, o)| recovery.forgive(a, o)) => {}
                 CoordinatorOutput::Rejected(r) => rejects.refuse(&name, from, &r),
             }
         }

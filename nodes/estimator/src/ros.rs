@@ -28,7 +28,7 @@ use hetpatrol_drone::DroneParams;
 use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, WaterSample};
 use hetpatrol_msgs::tf2_msgs::TFMessage;
 use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, RejectKind, Stamp, VehiclePose};
+use hetpatrol_protocol::{AgentId, AgentKind, Origin, RejectKind, Stamp, VehiclePose};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
@@ -40,8 +40,8 @@ use crate::select;
 use crate::{EstimatorConfig, EstimatorInput, EstimatorNode, EstimatorOutput, EstimatorParams};
 
 enum In {
-    Sample(AgentId, WaterSample),
-    Snapshot(AgentId, DroneSnapshot),
+    Sample(AgentId, WaterSample, Origin),
+    Snapshot(AgentId, DroneSnapshot, Origin),
     Time(TimeMsg),
     Tf(TFMessage),
     /// Its params after a set of a live one (`estimate_period_s`).
@@ -152,11 +152,11 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     let mut inputs = Inputs::new().serve(node.services(table, services::typed(In::Params))?);
     for (a, s) in &samples {
         let a = *a;
-        inputs.add(s, move |m| In::Sample(a, m));
+        inputs.add_with_origin(s, move |m, o| In::Sample(a, m, o));
     }
     for (a, s) in &snapshots {
         let a = *a;
-        inputs.add(s, move |m| In::Snapshot(a, m));
+        inputs.add_with_origin(s, move |m, o| In::Snapshot(a, m, o));
     }
     time.add_to(&mut inputs, In::Time);
     if let Some(t) = &tf {
@@ -181,27 +181,29 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
     inputs.run(&setup.shutdown, |item| {
         // Which topic a refusal by the core is about.
         let mut from: &str = "(clock)";
-        let mut key: Option<(AgentId, u32)> = None;
+        let mut live: Option<(AgentId, Origin)> = None;
         match item {
-            Incoming::Msg(In::Sample(a, m)) => {
+            Incoming::Msg(In::Sample(a, m, o)) => {
+                live = Some((a, o));
                 from = &sample_topics[&a];
                 match cv::sample_from_msg(&georef, &m, a, |v| poses.get(&v).copied()) {
                     Ok(s) => {
-                        key = Some((s.agent, s.sequence));
                         core.handle(EstimatorInput::Sample(&s), &mut out);
                     }
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
+                recovery.heard(a, o);
             }
-            Incoming::Msg(In::Snapshot(a, m)) => {
+            Incoming::Msg(In::Snapshot(a, m, o)) => {
+                live = Some((a, o));
                 from = &snapshot_topics[&a];
                 match cv::snapshot_from_msg(&map, &m, a) {
                     Ok(s) => {
-                        key = Some((s.agent, s.sequence));
                         core.handle(EstimatorInput::Snapshot(&s), &mut out);
                     }
                     Err(r) => rejects.refuse(&name, from, &r),
                 }
+                recovery.heard(a, o);
             }
             Incoming::Msg(In::Time(TimeMsg::Tick(m))) => {
                 from = topics::LOCKSTEP_TICK.name;
@@ -231,6 +233,18 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             Incoming::Tick => {}
         }
         if !lockstep {
+            // A stalled stream read again: what it brings is handled before the clock moves.
+            let mut reread = Vec::new();
+            recovery.reread(&mut node, &georef, &map, &rejects, &name, |r| match r {
+                Recovered::Sample(s) => core.handle(EstimatorInput::Sample(&s), &mut reread),
+                Recovered::Snapshot(s) => core.handle(EstimatorInput::Snapshot(&s), &mut reread),
+            });
+            for o in reread {
+                match o {
+                    EstimatorOutput::Rejected(r) => rejects.refuse(&name, "(history)", &r),
+                    o => out.push(o),
+                }
+            }
             let now = if sim_time { sim_now } else { Some(wall.now()) };
             if let Some(now) = now {
                 core.handle(EstimatorInput::Time(now), &mut out);
@@ -252,7 +266,8 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
                     grid.publish(cv::field_grid(&map, &georef, &e.mean, stamp));
                 }
                 EstimatorOutput::Rejected(r)
-                    if r.kind == RejectKind::Duplicate && recovery.forgive(key) => {}
+                    if r.kind == RejectKind::Duplicate
+                        && live.is_some_and(|(a, o)| recovery.forgive(a, o)) => {}
                 EstimatorOutput::Rejected(r) => rejects.refuse(&name, from, &r),
                 EstimatorOutput::Notice(n) => tracing::warn!(node = %name, "{n}"),
             }

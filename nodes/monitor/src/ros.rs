@@ -232,7 +232,7 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
         .into_iter()
         .flatten()
     {
-        take_tf(&mut core, &m, &mut out);
+        take_tf(&mut core, &m.0, &mut out);
     }
     read_grids(&mut core, &mut out);
     draw(&core, wall_time(&clock));
