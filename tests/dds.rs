@@ -919,6 +919,67 @@ fn a_free_running_estimator_takes_a_real_vehicles_samples() {
 }
 
 #[test]
+fn a_free_running_estimator_reads_a_stalled_stream_again_from_its_history() {
+    // The estimator's live subscription to asv_0's samples stalls for good after 5 messages
+    // (an injected fault: the node drops what the reader still takes in, as a reader that
+    // RustDDS left stalled delivers nothing). The world's durable writer goes on. The
+    // silence must make the estimator read the writer's history again and take in every
+    // sample once.
+    let d = domain();
+    let plan = plan(&["lockstep:=false", "use_sim_time:=false"], 5, 1);
+    let sd = Shutdown::new();
+    let mut setup = NodeSetup::new(d, plan.file.clone(), "/", "estimator", sd.clone()).unwrap();
+    setup.stalls.insert("/asv_0/water_sample".to_owned(), 5);
+    let rejects = setup.rejects.clone();
+    let est_thread = std::thread::spawn(move || hetpatrol_estimator::ros::run(&setup));
+    let map = &plan.loaded.map;
+    let georef = &plan.loaded.georef;
+    let water = map.water_cells();
+    // Cells apart: the miopic estimate (mode none) holds each sample at its own cell.
+    let cells: Vec<Cell> = (0..20).map(|k| water[k * water.len() / 21 + 5]).collect();
+    let value = |k: usize| 0.1 + 0.04 * k as f32;
+    let mut watcher = probe(d, "watcher");
+    let est_sub = watcher
+        .subscription(&topics::IMPORTANCE_ESTIMATE, None)
+        .unwrap();
+    let mut world = probe(d, "world_sim");
+    let samples = world
+        .publisher(&topics::WATER_SAMPLE, Some("asv_0"))
+        .unwrap();
+    // After the estimator's start (it takes the history of the publishers it finds within
+    // 5 s), five samples a second for 4 s: the stall comes after the first second.
+    std::thread::sleep(Duration::from_secs(6));
+    for (k, &c) in cells.iter().enumerate() {
+        samples.publish(wall_sample(georef, c, value(k), k as u32));
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let t0 = Instant::now();
+    loop {
+        let mut latest = None;
+        while let Ok(Some((m, _))) = est_sub.inner().take() {
+            latest = Some(m);
+        }
+        let holds = |a: &hetpatrol_msgs::std_msgs::Float32MultiArray| {
+            (0..cells.len()).all(|k| (a.data[map.index(cells[k]).unwrap()] - value(k)).abs() < 1e-6)
+        };
+        if latest.as_ref().is_some_and(holds) {
+            break;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(30),
+            "no estimate with every sample"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    sd.request();
+    let core = est_thread.join().unwrap().unwrap();
+    let asv = hetpatrol_protocol::AgentId::asv(0);
+    assert_eq!(core.intake().admitted(asv), 20, "every sample, once");
+    assert_eq!(core.lost(), 0);
+    assert_eq!(rejects.total(), 0, "{:?}", rejects.counts());
+}
+
+#[test]
 fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
     // A wall-time fleet on a pond, one process per node, restarting the dead after 5 s.
     // kill -9 one ASV's planner, then the estimator, then the coordinator; the rest must go

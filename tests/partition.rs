@@ -5,8 +5,9 @@
 //! A test binary of its own: cargo runs test binaries one after another, so no other test
 //! loads the machine while the link is faulty. With two or three busy loops beside it on two
 //! cores, RustDDS 0.15.1 now and then left one reliable stream stalled for good after the
-//! loss or the partition (README, "Limits"); this test measures the link and the fleet's
-//! recovery, not how much load the DDS stack takes.
+//! loss or the partition (README, "Limits"); the shore now reads a silent stream again from
+//! its publisher's history, and prints each reading that brought something. This test
+//! measures the link and the fleet's recovery, not how much load the DDS stack takes.
 //!
 //! Domain id 220 (its RTPS ports sit above the kernel's ephemeral range, so no socket of
 //! another test can take one by chance).
@@ -54,7 +55,10 @@ fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value
     {
         cmd.args(["-p", &o]);
     }
-    let out = cmd.env("HETPATROL_LOG", "warn").output().unwrap();
+    let out = cmd
+        .env("HETPATROL_LOG", "warn,hetpatrol_shell::history=info")
+        .output()
+        .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         out.status.success(),
@@ -63,6 +67,14 @@ fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value
     );
     let mut r: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     r["csv"] = Value::from(dir.join("link.csv").display().to_string());
+    // What the shore read again from the world's history (a stalled stream, or a live one
+    // slower than the new reading across the faulty link).
+    for l in String::from_utf8_lossy(&out.stderr)
+        .lines()
+        .filter(|l| l.contains("read again from its publisher's history"))
+    {
+        println!("{l}");
+    }
     Some((r, stdout))
 }
 
