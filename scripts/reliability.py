@@ -269,7 +269,8 @@ def rss_verdict(samples, wall: float) -> str:
     between samples a few seconds apart, and growth measured from one sample says more about
     where that sample fell in a swing than about the trend. A leak raises the whole series:
     so it compares the peaks of the first and the last quarter after warm-up, and states the
-    least-squares trend over the whole of it; flat when both are within 5%."""
+    least-squares trend over the whole of it; flat when both are within 5%, falling when
+    both go down and one by more."""
     warm = [(t, kb) for t, kb in samples if t >= wall / 5]
     if len(warm) < 8:
         return "-"
@@ -281,8 +282,13 @@ def rss_verdict(samples, wall: float) -> str:
     slope = (sum((t - mt) * (k - mk) for t, k in warm)
              / max(sum((t - mt) ** 2 for t in ts), 1e-9))
     trend = slope * (ts[-1] - ts[0]) / mk
-    flat = abs(envelope) <= 0.05 and trend <= 0.05
-    return (f"{'flat' if flat else 'grows'}: RSS {min(kbs) / 1024:.0f}-{max(kbs) / 1024:.0f} MiB "
+    if abs(envelope) <= 0.05 and abs(trend) <= 0.05:
+        verdict = "flat"
+    elif envelope <= 0.05 and trend <= 0.05:
+        verdict = "falls"
+    else:
+        verdict = "grows"
+    return (f"{verdict}: RSS {min(kbs) / 1024:.0f}-{max(kbs) / 1024:.0f} MiB "
             f"after warm-up; peaks of its first and last quarter {first / 1024:.0f} -> "
             f"{last / 1024:.0f} MiB ({100 * envelope:+.1f}%), trend {100 * trend:+.1f}% "
             f"over {(ts[-1] - ts[0]) / 60:.0f} min")
