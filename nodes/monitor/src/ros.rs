@@ -227,12 +227,11 @@ pub fn run(setup: &NodeSetup, seen: &Arc<Mutex<MonitorNode>>, quiet: bool) -> Re
     // A launch stops the monitor once it has the last state's metrics; poses of the last
     // states may still wait in the reader, and the trails must hold them too.
     let mut out = Vec::new();
-    for m in tf
-        .drain(Duration::from_millis(50), Duration::from_secs(1))
-        .into_iter()
-        .flatten()
-    {
-        take_tf(&mut core, &m.0, &mut out);
+    for m in tf.drain(Duration::from_millis(50), Duration::from_secs(1)) {
+        match m {
+            Ok((m, _)) => take_tf(&mut core, &m, &mut out),
+            Err(e) => rejects.reject(&name, tf.topic(), "undecodable", &e),
+        }
     }
     read_grids(&mut core, &mut out);
     draw(&core, wall_time(&clock));
