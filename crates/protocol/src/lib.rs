@@ -60,7 +60,7 @@ pub use kinematics::{
     MIN_FLIGHT_CELLS,
 };
 pub use reject::{Reject, RejectKind};
-pub use reports::{Claim, Goal, SampleReport, SnapshotReport, VehiclePose, Watermarks};
+pub use reports::{Claim, Goal, Report, SampleReport, SnapshotReport, VehiclePose, Watermarks};
 pub use roster::Roster;
 pub use silence::{Origin, StreamWatch, REREAD_BACKOFF_MAX_S, SILENT_INTERVALS, SILENT_MIN_S};
 pub use stamp::Stamp;

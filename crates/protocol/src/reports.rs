@@ -56,6 +56,36 @@ pub struct SnapshotReport {
     pub patch: Patch,
 }
 
+/// What a vehicle measured: the two reports the estimator and the coordinator take in, one
+/// message each, told apart by their vehicle and sequence number ([`Report::key`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Report {
+    /// An ASV's water sample.
+    Sample(SampleReport),
+    /// A drone's snapshot.
+    Snapshot(SnapshotReport),
+}
+
+impl Report {
+    /// The vehicle and its sequence number: one message, whichever way it came (live, from a
+    /// publisher's history, or repeated).
+    #[must_use]
+    pub fn key(&self) -> (AgentId, u32) {
+        match self {
+            Report::Sample(s) => (s.agent, s.sequence),
+            Report::Snapshot(s) => (s.agent, s.sequence),
+        }
+    }
+
+    /// Whether `a` and `b` are one message: the same kind of report with the same
+    /// [`Report::key`] (the stamp and values are not compared: a repeat is refused as such
+    /// even where a faulty sender changed them).
+    #[must_use]
+    pub fn same(a: &Report, b: &Report) -> bool {
+        std::mem::discriminant(a) == std::mem::discriminant(b) && a.key() == b.key()
+    }
+}
+
 /// Where a planner sends its vehicle next.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Goal {
@@ -279,6 +309,21 @@ mod tests {
 
     fn kind(r: Result<(), Reject>) -> Option<RejectKind> {
         r.err().map(|e| e.kind)
+    }
+
+    #[test]
+    fn one_message_is_its_vehicle_and_sequence_whatever_its_stamp_or_value() {
+        let a = sample(1, 1, 0.2);
+        let mut later = sample(2, 0, 0.9);
+        later.stamp = Stamp::from_secs_f64(5.0);
+        assert!(Report::same(&Report::Sample(a), &Report::Sample(later)));
+        let mut next = a;
+        next.sequence = 1;
+        assert!(!Report::same(&Report::Sample(a), &Report::Sample(next)));
+        let mut other = a;
+        other.agent = AgentId::asv(1);
+        assert!(!Report::same(&Report::Sample(a), &Report::Sample(other)));
+        assert_eq!(Report::Sample(next).key(), (AgentId::asv(0), 1));
     }
 
     #[test]

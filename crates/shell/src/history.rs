@@ -25,24 +25,13 @@ use std::time::{Duration, Instant};
 use hetpatrol_grid::{Georeference, GridMap};
 use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, WaterSample};
 use hetpatrol_msgs::topics::{self, Topic};
-use hetpatrol_protocol::{
-    AgentId, AgentKind, Origin, Reject, RejectKind, SampleReport, SnapshotReport, StreamWatch,
-};
+use hetpatrol_protocol::{AgentId, AgentKind, Origin, Reject, RejectKind, Report, StreamWatch};
 
 use crate::{convert as cv, Arrived, Error, In, Rejects, RosNode};
 
 /// The least time discovery gets to match the publishers before the history is taken (it
 /// gets more until it knows a durable publisher of each topic: [`RosNode::recover_history`]).
 pub const HISTORY_SETTLE: Duration = Duration::from_millis(700);
-
-/// One report from the history.
-#[derive(Debug)]
-pub enum Recovered {
-    /// An ASV's water sample.
-    Sample(SampleReport),
-    /// A drone's filtered snapshot.
-    Snapshot(SnapshotReport),
-}
 
 /// What came back from the history, and the watch on the live streams after it.
 #[derive(Default)]
@@ -90,7 +79,7 @@ impl Recovery {
         drones: &[AgentId],
         rejects: &Rejects,
         node_name: &str,
-        mut take: impl FnMut(Recovered),
+        mut take: impl FnMut(Report),
     ) -> Result<Recovery, Error> {
         let mut streams = Streams {
             origin: Instant::now(),
@@ -107,7 +96,7 @@ impl Recovery {
             {
                 Ok((s, o)) => {
                     streams.samples.delivered(a, o);
-                    take(Recovered::Sample(s));
+                    take(Report::Sample(s));
                 }
                 Err(r) => rejects.refuse(
                     node_name,
@@ -123,7 +112,7 @@ impl Recovery {
                 {
                     Ok((s, o)) => {
                         streams.snapshots.delivered(a, o);
-                        take(Recovered::Snapshot(s));
+                        take(Report::Snapshot(s));
                     }
                     Err(r) => {
                         rejects.refuse(node_name, &format!("/{a}/{}", topics::SNAPSHOT.name), &r)
@@ -185,7 +174,7 @@ impl Recovery {
         map: &GridMap,
         rejects: &Rejects,
         node_name: &str,
-        mut take: impl FnMut(Recovered),
+        mut take: impl FnMut(Report),
     ) {
         let Some(s) = self.streams.as_mut() else {
             return;
@@ -202,7 +191,7 @@ impl Recovery {
             origin,
             rejects,
             node_name,
-            |a, m| cv::sample_from_msg(georef, &m, a, |_| None).map(Recovered::Sample),
+            |a, m| cv::sample_from_msg(georef, &m, a, |_| None).map(Report::Sample),
         )
         .into_iter()
         .for_each(&mut take);
@@ -212,7 +201,7 @@ impl Recovery {
             origin,
             rejects,
             node_name,
-            |a, m| cv::snapshot_from_msg(map, &m, a).map(Recovered::Snapshot),
+            |a, m| cv::snapshot_from_msg(map, &m, a).map(Report::Snapshot),
         )
         .into_iter()
         .for_each(&mut take);

@@ -54,7 +54,7 @@ pub mod wire;
 pub use args::{expand, normalise_namespace, resolve, RosArgs};
 pub use context::{Discovery, Range, MAX_DOMAIN_ID};
 pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
-pub use history::{Recovered, Recovery, HISTORY_SETTLE};
+pub use history::{Recovery, HISTORY_SETTLE};
 pub use node::{origin, ros_name, Arrived, In, NodeSetup, Out, RosNode};
 pub use parameters::ParameterTable;
 pub use runtime::{

@@ -20,8 +20,8 @@ use std::sync::Arc;
 
 use hetpatrol_grid::{score, Cell, GridMap, NoiseKind, VisitedMask};
 use hetpatrol_protocol::{
-    AgentId, AgentKind, AwakeClock, Claim, Intake, Reject, RejectKind, Roster, SampleReport,
-    SnapshotReport, Stamp, TimeGate, VehiclePose, Watermarks,
+    AgentId, AgentKind, AwakeClock, Claim, Intake, Reject, RejectKind, Report, Roster,
+    SampleReport, SnapshotReport, Stamp, TimeGate, VehiclePose, Watermarks,
 };
 
 use crate::{Acted, Idleness, IdlenessRates, Rewards};
@@ -83,6 +83,15 @@ pub enum CoordinatorInput<'a> {
     Time(Stamp),
 }
 
+impl<'a> From<&'a Report> for CoordinatorInput<'a> {
+    fn from(r: &'a Report) -> Self {
+        match r {
+            Report::Sample(s) => CoordinatorInput::Sample(s),
+            Report::Snapshot(s) => CoordinatorInput::Snapshot(s),
+        }
+    }
+}
+
 /// The coordinator's metrics after an update.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MetricsReport {
@@ -140,18 +149,14 @@ pub enum CoordinatorOutput {
 #[derive(Debug)]
 enum Held {
     Pose(VehiclePose),
-    Sample(SampleReport),
-    Snapshot(SnapshotReport),
+    Report(Report),
 }
 
 impl Held {
-    /// Whether two held reports are one message (its vehicle and sequence number).
+    /// Whether two held reports are one message; poses are never refused as repeats here.
     fn same(a: &Held, b: &Held) -> bool {
         match (a, b) {
-            (Held::Sample(x), Held::Sample(y)) => (x.agent, x.sequence) == (y.agent, y.sequence),
-            (Held::Snapshot(x), Held::Snapshot(y)) => {
-                (x.agent, x.sequence) == (y.agent, y.sequence)
-            }
+            (Held::Report(x), Held::Report(y)) => Report::same(x, y),
             _ => false,
         }
     }
@@ -396,8 +401,8 @@ impl CoordinatorNode {
         for h in self.gate.take_held() {
             let r = match &h {
                 Held::Pose(p) => self.pose(p, out),
-                Held::Sample(s) => self.sample(s),
-                Held::Snapshot(s) => self.snapshot(s, out),
+                Held::Report(Report::Sample(s)) => self.sample(s),
+                Held::Report(Report::Snapshot(s)) => self.snapshot(s, out),
             };
             if let Err(r) = r {
                 out.push(CoordinatorOutput::Rejected(r));
@@ -458,7 +463,9 @@ impl CoordinatorNode {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold_once(Held::Sample(*s), Held::same);
+            return self
+                .gate
+                .hold_once(Held::Report(Report::Sample(*s)), Held::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_sample(&self.map, s.sample.cell);
@@ -476,7 +483,9 @@ impl CoordinatorNode {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.cfg.camera, self.cfg.camera_side)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold_once(Held::Snapshot(s.clone()), Held::same);
+            return self
+                .gate
+                .hold_once(Held::Report(Report::Snapshot(s.clone())), Held::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.visited.mark_snapshot(&self.map, s.patch.centre);

@@ -34,8 +34,7 @@ use hetpatrol_protocol::{AgentId, AgentKind, Origin, RejectKind, Stamp, VehicleP
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, Out, Recovered, Recovery, TimeMsg,
-    WallClock,
+    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, Out, Recovery, TimeMsg, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -177,10 +176,7 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
             &drones,
             &rejects,
             &name,
-            |r| match r {
-                Recovered::Sample(s) => core.handle(CoordinatorInput::Sample(&s), &mut out),
-                Recovered::Snapshot(s) => core.handle(CoordinatorInput::Snapshot(&s), &mut out),
-            },
+            |r| core.handle((&r).into(), &mut out),
         )?;
         for o in out {
             if let CoordinatorOutput::Rejected(r) = o {
@@ -298,9 +294,8 @@ pub fn run(setup: &NodeSetup) -> Result<CoordinatorNode, Error> {
         if !lockstep {
             // A stalled stream read again: what it brings is handled before the clock moves.
             let mut reread = Vec::new();
-            recovery.reread(&mut node, &georef, &map, &rejects, &name, |r| match r {
-                Recovered::Sample(s) => core.handle(CoordinatorInput::Sample(&s), &mut reread),
-                Recovered::Snapshot(s) => core.handle(CoordinatorInput::Snapshot(&s), &mut reread),
+            recovery.reread(&mut node, &georef, &map, &rejects, &name, |r| {
+                core.handle((&r).into(), &mut reread)
             });
             for o in reread {
                 match o {

@@ -19,7 +19,8 @@ use std::sync::Arc;
 
 use hetpatrol_grid::{GridMap, NoiseFilter};
 use hetpatrol_protocol::{
-    AgentKind, Intake, Reject, Roster, SampleReport, SnapshotReport, Stamp, TimeGate, Watermarks,
+    AgentKind, Intake, Reject, Report, Roster, SampleReport, SnapshotReport, Stamp, TimeGate,
+    Watermarks,
 };
 
 use crate::{Estimate, Estimator, Measurement, Observations};
@@ -52,6 +53,15 @@ pub enum EstimatorInput<'a> {
     Time(Stamp),
 }
 
+impl<'a> From<&'a Report> for EstimatorInput<'a> {
+    fn from(r: &'a Report) -> Self {
+        match r {
+            Report::Sample(s) => EstimatorInput::Sample(s),
+            Report::Snapshot(s) => EstimatorInput::Snapshot(s),
+        }
+    }
+}
+
 /// What the estimator sends out.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EstimatorOutput {
@@ -61,25 +71,6 @@ pub enum EstimatorOutput {
     Rejected(Reject),
     /// The estimator failed; the last good estimate stands.
     Notice(String),
-}
-
-/// A report waiting for a time reference to check its stamp against.
-enum Held {
-    Sample(SampleReport),
-    Snapshot(SnapshotReport),
-}
-
-impl Held {
-    /// Whether two held reports are one message (its vehicle and sequence number).
-    fn same(a: &Held, b: &Held) -> bool {
-        match (a, b) {
-            (Held::Sample(x), Held::Sample(y)) => (x.agent, x.sequence) == (y.agent, y.sequence),
-            (Held::Snapshot(x), Held::Snapshot(y)) => {
-                (x.agent, x.sequence) == (y.agent, y.sequence)
-            }
-            _ => false,
-        }
-    }
 }
 
 /// The estimator's handler.
@@ -94,7 +85,7 @@ pub struct EstimatorNode {
     scratch: Estimate,
     intake: Intake,
     /// The newest time known, and the reports that came before any.
-    gate: TimeGate<Held>,
+    gate: TimeGate<Report>,
     last_estimate: Option<Stamp>,
     dirty: bool,
     errors: u64,
@@ -254,8 +245,8 @@ impl EstimatorNode {
     fn release(&mut self, out: &mut Vec<EstimatorOutput>) {
         for h in self.gate.take_held() {
             let r = match &h {
-                Held::Sample(s) => self.sample(s),
-                Held::Snapshot(s) => self.snapshot(s),
+                Report::Sample(s) => self.sample(s),
+                Report::Snapshot(s) => self.snapshot(s),
             };
             if let Err(r) = r {
                 out.push(EstimatorOutput::Rejected(r));
@@ -267,7 +258,7 @@ impl EstimatorNode {
         self.roster.check(s.agent, AgentKind::Asv)?;
         s.check(&self.map)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold_once(Held::Sample(*s), Held::same);
+            return self.gate.hold_once(Report::Sample(*s), Report::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs.ingest_sample(&self.map, s);
@@ -279,7 +270,9 @@ impl EstimatorNode {
         self.roster.check(s.agent, AgentKind::Drone)?;
         s.check(&self.map, self.camera.kind(), self.side)?;
         if !self.gate.ready(s.stamp)? {
-            return self.gate.hold_once(Held::Snapshot(s.clone()), Held::same);
+            return self
+                .gate
+                .hold_once(Report::Snapshot(s.clone()), Report::same);
         }
         self.intake.admit(s.agent, s.sequence, s.stamp)?;
         self.obs

@@ -32,7 +32,7 @@ use hetpatrol_protocol::{AgentId, AgentKind, Origin, RejectKind, Stamp, VehicleP
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    Error, FleetTime, Incoming, Inputs, NodeSetup, Recovered, Recovery, TimeMsg, WallClock,
+    Error, FleetTime, Incoming, Inputs, NodeSetup, Recovery, TimeMsg, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -138,10 +138,7 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
             &drones,
             &rejects,
             &name,
-            |r| match r {
-                Recovered::Sample(s) => core.handle(EstimatorInput::Sample(&s), &mut out),
-                Recovered::Snapshot(s) => core.handle(EstimatorInput::Snapshot(&s), &mut out),
-            },
+            |r| core.handle((&r).into(), &mut out),
         )?;
         for o in out {
             if let EstimatorOutput::Rejected(r) = o {
@@ -235,9 +232,8 @@ pub fn run(setup: &NodeSetup) -> Result<EstimatorNode, Error> {
         if !lockstep {
             // A stalled stream read again: what it brings is handled before the clock moves.
             let mut reread = Vec::new();
-            recovery.reread(&mut node, &georef, &map, &rejects, &name, |r| match r {
-                Recovered::Sample(s) => core.handle(EstimatorInput::Sample(&s), &mut reread),
-                Recovered::Snapshot(s) => core.handle(EstimatorInput::Snapshot(&s), &mut reread),
+            recovery.reread(&mut node, &georef, &map, &rejects, &name, |r| {
+                core.handle((&r).into(), &mut reread)
             });
             for o in reread {
                 match o {
