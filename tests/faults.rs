@@ -18,31 +18,15 @@ fn respawning_pond_fleet(
     duration_s: u32,
     respawn_delay: &str,
 ) -> (crate::util::Supervised, std::path::PathBuf) {
-    let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
     let dir = crate::util::tmp_dir(name);
-    let csv = dir.join("run.csv");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
-    cmd.args([
-        "launch",
-        "--processes",
+    let mut cmd = crate::util::pond_launch(domain, duration_s, &dir);
+    cmd.args(crate::util::PROCESSES_QUICK_TIMEOUT).args([
         "--respawn",
         "--respawn-delay",
         respawn_delay,
-    ])
-    .args(["--wall-time", "--duration", &duration_s.to_string()])
-    .args(["--estimator", "miopic", "--quiet"])
-    .args(["--domain", &domain.to_string(), "--csv"])
-    .arg(&csv)
-    .arg("--png")
-    .arg(dir.join("run.png"));
-    for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..])
-        .into_iter()
-        .chain(["vehicle_timeout_s:=2.0".to_owned()])
-    {
-        cmd.args(["-p", &o]);
-    }
+    ]);
     let launch = crate::util::Supervised::spawn(cmd.env("HETPATROL_LOG", "warn"));
-    (launch, csv)
+    (launch, dir.join("run.csv"))
 }
 
 #[test]
@@ -114,31 +98,15 @@ fn one_process_pond_fleet(
     name: &str,
     domain: u16,
 ) -> (std::process::Child, std::path::PathBuf, std::path::PathBuf) {
-    let (pond, starts) = crate::util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
     let dir = crate::util::tmp_dir(name);
-    let (csv, png) = (dir.join("run.csv"), dir.join("run.png"));
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
-    cmd.args(["launch", "--wall-time", "--duration", "60", "--quiet"])
-        .args([
-            "--estimator",
-            "miopic",
-            "--domain",
-            &domain.to_string(),
-            "--csv",
-        ])
-        .arg(&csv)
-        .arg("--png")
-        .arg(&png);
-    for o in crate::util::pond_params(&pond, &starts[..4], &starts[4..]) {
-        cmd.args(["-p", &o]);
-    }
+    let mut cmd = crate::util::pond_launch(domain, 60, &dir);
     let child = cmd
         .env("HETPATROL_LOG", "warn")
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    (child, csv, png)
+    (child, dir.join("run.csv"), dir.join("run.png"))
 }
 
 #[test]

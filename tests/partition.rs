@@ -12,7 +12,6 @@
 //! Domain id 220 (its RTPS ports sit above the kernel's ephemeral range, so no socket of
 //! another test can take one by chance).
 #![allow(clippy::unwrap_used)]
-use std::process::Command;
 
 use serde_json::Value;
 
@@ -27,33 +26,15 @@ fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value
         eprintln!("skipped: a lake host needs a private network namespace (root)");
         return None;
     }
-    let (pond, starts) = util::pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
     let dir = util::tmp_dir("link");
     let report = dir.join("report.json");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
-    cmd.args([
-        "launch",
-        "--processes",
-        "--lake-host",
-        "--wall-time",
-        "--quiet",
-    ])
-    .args(["--estimator", "miopic", "--domain", &domain.to_string()])
-    .args(["--duration", &duration_s.to_string()])
-    .arg("--report")
-    .arg(&report)
-    .arg("--csv")
-    .arg(dir.join("link.csv"))
-    .arg("--png")
-    .arg(dir.join("link.png"));
+    let mut cmd = util::pond_launch(domain, duration_s, &dir);
+    cmd.args(util::PROCESSES_QUICK_TIMEOUT)
+        .arg("--lake-host")
+        .arg("--report")
+        .arg(&report);
     for l in link {
         cmd.args(["--link", l]);
-    }
-    for o in util::pond_params(&pond, &starts[..4], &starts[4..])
-        .into_iter()
-        .chain(["vehicle_timeout_s:=2.0".to_owned()])
-    {
-        cmd.args(["-p", &o]);
     }
     let out = cmd
         .env("HETPATROL_LOG", "warn,hetpatrol_shell::history=info")
@@ -66,7 +47,7 @@ fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value
         String::from_utf8_lossy(&out.stderr)
     );
     let mut r: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
-    r["csv"] = Value::from(dir.join("link.csv").display().to_string());
+    r["csv"] = Value::from(dir.join("run.csv").display().to_string());
     // What the shore read again from the world's history (a stalled stream, or a live one
     // slower than the new reading across the faulty link).
     for l in String::from_utf8_lossy(&out.stderr)

@@ -133,6 +133,29 @@ pub fn pond_params(
     ]
 }
 
+/// A wall-time launch of the miopic 4 + 1 fleet on the pond, every node in one process, for
+/// `duration_s` on `domain`, writing its metrics to `dir/run.csv` and its render to
+/// `dir/run.png`. The caller adds the fault under test (processes and respawns, a lake host
+/// and its link, a shorter vehicle timeout).
+pub fn pond_launch(domain: u16, duration_s: u32, dir: &std::path::Path) -> Command {
+    let (pond, starts) = pond(&[0.15, 0.35, 0.55, 0.75, 0.5]);
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_hetpatrol"));
+    cmd.args(["launch", "--wall-time", "--quiet"])
+        .args(["--estimator", "miopic", "--domain", &domain.to_string()])
+        .args(["--duration", &duration_s.to_string(), "--csv"])
+        .arg(dir.join("run.csv"))
+        .arg("--png")
+        .arg(dir.join("run.png"));
+    for o in pond_params(&pond, &starts[..4], &starts[4..]) {
+        cmd.args(["-p", &o]);
+    }
+    cmd
+}
+
+/// The processes of a [`pond_launch`] with vehicles silent for 2 s taken offline, so a
+/// fault shows within seconds.
+pub const PROCESSES_QUICK_TIMEOUT: [&str; 3] = ["--processes", "-p", "vehicle_timeout_s:=2.0"];
+
 /// One row of a launch's metrics CSV: the columns the fault tests read.
 #[derive(Clone, Debug)]
 pub struct MetricsRow {
