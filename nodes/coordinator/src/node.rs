@@ -411,7 +411,7 @@ impl CoordinatorNode {
     }
 
     fn rejoin(&mut self, a: AgentId, out: &mut Vec<CoordinatorOutput>) {
-        if self.lost.remove(&a) {
+        if !self.silent(a, self.awake.now()) && self.lost.remove(&a) {
             out.push(CoordinatorOutput::Rejoined(a));
         }
     }
@@ -706,26 +706,28 @@ impl CoordinatorNode {
 
     fn check_liveness(&mut self, out: &mut Vec<CoordinatorOutput>) {
         let now = self.awake.now();
-        let timeout = self.cfg.timeout_s;
-        let mut gone: Vec<AgentId> = self
+        let gone: Vec<AgentId> = self
             .heard
-            .iter()
-            .filter(|&(_, &t)| now - t > timeout)
-            .map(|(&a, _)| a)
+            .keys()
+            .chain(self.seen.keys())
+            .copied()
+            .filter(|&a| self.silent(a, now))
             .collect();
-        if !self.cfg.lockstep {
-            gone.extend(
-                self.seen
-                    .iter()
-                    .filter(|&(_, &t)| now - t > timeout)
-                    .map(|(&a, _)| a),
-            );
-        }
         for a in gone {
             if self.lost.insert(a) {
                 out.push(CoordinatorOutput::Lost(a));
             }
         }
+    }
+
+    /// Whether `a` has been silent beyond the timeout at awake time `now`: its claims, or,
+    /// free running, its poses. A vehicle rejoins only once neither is, so that a burst of
+    /// claims repaired after a partition, ahead of the poses, does not count it in and out
+    /// again at every turn.
+    fn silent(&self, a: AgentId, now: f64) -> bool {
+        let stale =
+            |m: &BTreeMap<AgentId, f64>| m.get(&a).is_some_and(|&t| now - t > self.cfg.timeout_s);
+        stale(&self.heard) || (!self.cfg.lockstep && stale(&self.seen))
     }
 
     /// The metrics of the latest update (each [`CoordinatorOutput::Idleness`]), idleness
@@ -978,6 +980,54 @@ mod tests {
             n.idleness().asv()[4 * 6 + 4] > 0.9,
             "drones do not reset ASV idleness"
         );
+    }
+
+    #[test]
+    fn a_lost_vehicle_rejoins_once_its_claims_and_poses_both_come_again() {
+        // Free running, asv_1 is lost when both its claims and its poses stop. After a
+        // partition its claims come back first: it stays lost, and is not counted in and out
+        // again at every turn, until its poses come too.
+        let mut n = node(false);
+        let mut out = Vec::new();
+        let a1 = AgentId::asv(1);
+        let claim = |t: f64| Claim {
+            agent: a1,
+            stamp: Stamp::from_secs_f64(t),
+            cell: Cell::new(3, 3),
+            score: 0.0,
+        };
+        n.handle(CoordinatorInput::Time(Stamp::ZERO), &mut out);
+        n.handle(CoordinatorInput::Wall(1.0), &mut out);
+        n.handle(CoordinatorInput::Poses(&[pose(a1, 1.0, 3, 3)]), &mut out);
+        n.handle(CoordinatorInput::Claim(&claim(1.0)), &mut out);
+        for k in 1..=60 {
+            n.handle(CoordinatorInput::Wall(1.0 + 0.1 * f64::from(k)), &mut out);
+        }
+        assert_eq!(
+            out.iter()
+                .filter(|o| **o == CoordinatorOutput::Lost(a1))
+                .count(),
+            1
+        );
+        out.clear();
+        // Claims alone, one a turn for 2 s: still lost, no flapping.
+        for k in 1..=20 {
+            let t = 7.0 + 0.1 * f64::from(k);
+            n.handle(CoordinatorInput::Claim(&claim(t)), &mut out);
+            n.handle(CoordinatorInput::Wall(t), &mut out);
+        }
+        assert!(n.lost().contains(&a1));
+        assert!(
+            out.iter().all(|o| !matches!(
+                o,
+                CoordinatorOutput::Lost(_) | CoordinatorOutput::Rejoined(_)
+            )),
+            "{out:?}"
+        );
+        // Its pose: back.
+        n.handle(CoordinatorInput::Poses(&[pose(a1, 9.0, 3, 4)]), &mut out);
+        assert!(out.contains(&CoordinatorOutput::Rejoined(a1)));
+        assert!(!n.lost().contains(&a1));
     }
 
     #[test]
