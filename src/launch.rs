@@ -329,7 +329,7 @@ pub fn run_node(setup: &NodeSetup) -> Result<Finished, hetpatrol_shell::Error> {
         "coordinator" => {
             hetpatrol_coordinator::ros::run(setup).map(|c| Finished::Coordinator(Box::new(c)))
         }
-        "asv" => hetpatrol_asv::ros::run(setup).map(|()| Finished::Vehicle),
+        "asv" => hetpatrol_asv::ros::run(setup).map(|_| Finished::Vehicle),
         "drone_camera" => hetpatrol_drone::ros::run(setup).map(|()| Finished::Vehicle),
         other => Err(hetpatrol_shell::Error::Args(format!("no node {other:?}"))),
     }

@@ -980,6 +980,61 @@ fn a_free_running_estimator_reads_a_stalled_stream_again_from_its_history() {
 }
 
 #[test]
+fn a_free_running_guided_planner_reads_a_stalled_map_again_from_its_history() {
+    // asv_0's greedy planner, free running: its live subscription to the importance
+    // estimate stalls for good after the first map (an injected fault, as a transient-local
+    // reader that RustDDS left stalled after a partition delivers nothing). A durable probe
+    // "estimator" then publishes newer maps. The silence must make the planner read the
+    // publisher's history again and plan on the newest map, not on the first.
+    let d = domain();
+    let plan = plan(
+        &[
+            "lockstep:=false",
+            "use_sim_time:=false",
+            "asv:planner:=greedy",
+        ],
+        5,
+        1,
+    );
+    let sd = Shutdown::new();
+    let mut setup = NodeSetup::new(d, plan.file.clone(), "/asv_0", "asv", sd.clone()).unwrap();
+    setup
+        .stalls
+        .insert(topics::IMPORTANCE_ESTIMATE_IMAGE.name.to_owned(), 1);
+    let rejects = setup.rejects.clone();
+    let planner = std::thread::spawn(move || hetpatrol_asv::ros::run(&setup));
+    let map = &plan.loaded.map;
+    let n = map.rows() * map.cols();
+    let mut estimator = probe(d, "estimator");
+    let images = estimator
+        .publisher(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)
+        .unwrap();
+    // One map the live subscription delivers, then three it drops, a second apart.
+    std::thread::sleep(Duration::from_secs(2));
+    let t0 = hetpatrol_shell::wall_stamp();
+    let value = |k: usize| 0.1 + 0.2 * k as f32;
+    for k in 0..4 {
+        let stamp = Stamp::from_secs_f64(t0.secs_since(Stamp::ZERO) + k as f64);
+        images.publish(convert::field_image(map, &vec![value(k); n], stamp));
+        std::thread::sleep(Duration::from_secs(1));
+    }
+    // The first silence is read again 3 s after the first map (the planner knows no
+    // interval yet), so well within 10 s.
+    std::thread::sleep(Duration::from_secs(8));
+    sd.request();
+    let core = planner.join().unwrap().unwrap();
+    let (estimate, _) = core.guidance().maps();
+    let water = map.index(map.water_cells()[0]).unwrap();
+    assert!(
+        (estimate[water] - value(3)).abs() < 1e-6,
+        "the planner holds {} on water, not the newest map's {}",
+        estimate[water],
+        value(3)
+    );
+    assert_eq!(rejects.total(), 0, "{:?}", rejects.counts());
+}
+
+#[test]
 fn killed_nodes_are_dropped_respawned_and_recover_their_state() {
     // A wall-time fleet on a pond, one process per node, restarting the dead after 5 s.
     // kill -9 one ASV's planner, then the estimator, then the coordinator; the rest must go

@@ -1,6 +1,8 @@
 //! The fleet across a faulty radio link: the world and the vehicles on a host of their own
 //! (`launch --lake-host`, a private network namespace), the estimator and coordinator on the
-//! shore, and a relay between them that loses, repeats, reorders and partitions.
+//! shore, and a relay between them that loses, repeats, reorders and partitions. The
+//! planners are guided (greedy ASVs, the idleness-seeking drone), so the estimate and the
+//! idleness maps cross the link too, and must flow to every planner again after the heal.
 //!
 //! A test binary of its own: cargo runs test binaries one after another, so no other test
 //! loads the machine while the link is faulty. With two or three busy loops beside it on two
@@ -19,9 +21,14 @@ mod util;
 
 use util::online_between;
 
-/// A wall-time fleet on the pond across the link `link`, for `duration_s`; returns the
-/// report and stdout, or `None` where no network namespace can be made (not root).
-fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value, String)> {
+/// A guided wall-time fleet on the pond across the link `link`, for `duration_s`; returns
+/// the report, stdout and the log lines of the planners' map streams, or `None` where no
+/// network namespace can be made (not root).
+fn across_the_link(
+    domain: u16,
+    duration_s: u32,
+    link: &[&str],
+) -> Option<(Value, String, Vec<String>)> {
     if hetpatrol_radio::Host::new("probe").is_err() {
         eprintln!("skipped: a lake host needs a private network namespace (root)");
         return None;
@@ -32,12 +39,21 @@ fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value
     cmd.args(util::PROCESSES_QUICK_TIMEOUT)
         .arg("--lake-host")
         .arg("--report")
-        .arg(&report);
+        .arg(&report)
+        .args([
+            "-p",
+            "asv:planner:=greedy",
+            "-p",
+            "drone_camera:planner:=idleness",
+        ]);
     for l in link {
         cmd.args(["--link", l]);
     }
     let out = cmd
-        .env("HETPATROL_LOG", "warn,hetpatrol_shell::history=info")
+        .env(
+            "HETPATROL_LOG",
+            "warn,hetpatrol_shell::history=info,hetpatrol_shell::latest=info",
+        )
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -48,22 +64,58 @@ fn across_the_link(domain: u16, duration_s: u32, link: &[&str]) -> Option<(Value
     );
     let mut r: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     r["csv"] = Value::from(dir.join("run.csv").display().to_string());
-    // What the shore read again from the world's history (a stalled stream, or a live one
-    // slower than the new reading across the faulty link).
-    for l in String::from_utf8_lossy(&out.stderr)
-        .lines()
-        .filter(|l| l.contains("read again from its publisher's history"))
-    {
-        println!("{l}");
+    // What the shore and the planners read again from a publisher's history (a stalled
+    // stream, or a live one slower than the new reading across the faulty link), and the
+    // planners' map streams that fell silent and came back.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let mut maps = Vec::new();
+    for l in stderr.lines() {
+        if l.contains("read again from its publisher's history") {
+            println!("{l}");
+        }
+        if l.contains("hetpatrol_shell::latest") {
+            maps.push(plain(l));
+        }
     }
-    Some((r, stdout))
+    Some((r, stdout, maps))
+}
+
+/// A log line without its terminal colours.
+fn plain(line: &str) -> String {
+    let mut out = String::with_capacity(line.len());
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            // An escape runs to its final letter (`ESC [ 2 m`).
+            for e in chars.by_ref() {
+                if e.is_ascii_alphabetic() {
+                    break;
+                }
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The `silent_s` field of a log line.
+fn silent_s(line: &str) -> f64 {
+    let at = line.find("silent_s=").expect("a silent_s field") + "silent_s=".len();
+    line[at..]
+        .trim_start_matches('"')
+        .split(|c: char| c == '"' || c.is_whitespace())
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap()
 }
 
 #[test]
 fn nothing_is_lost_across_loss_duplication_reordering_and_a_30_s_partition() {
     // 8 s clean while the fleet finds itself; 17 s of 30% loss with 5% duplicates and 5%
     // reordering; a 30 s partition; 20 s healed and clean.
-    let Some((r, stdout)) = across_the_link(
+    let Some((r, stdout, maps)) = across_the_link(
         220,
         75,
         &["8:loss=0.3,dup=0.05,reorder=0.05", "25:down", "55:up,clear"],
@@ -102,6 +154,39 @@ fn nothing_is_lost_across_loss_duplication_reordering_and_a_30_s_partition() {
         after.is_some_and(|s| s < 15.0),
         "recovery {after:?}: {stdout}"
     );
+    // The partition silenced the estimate and the idleness map of every planner (4 ASVs
+    // and the drone): each said so, and each such stream flowed again, from the live
+    // subscription or a second reading, within 15 s of the heal (its silence began at most
+    // a few seconds before the 30 s partition).
+    for l in &maps {
+        println!("{l}");
+    }
+    let warned = |topic: &str| {
+        maps.iter()
+            .filter(|l| l.contains("no map for a while") && l.contains(topic))
+            .count()
+    };
+    let flowed: Vec<&String> = maps
+        .iter()
+        .filter(|l| l.contains("the map flows again"))
+        .collect();
+    for topic in [
+        "/importance_estimate/image\"",
+        "/idleness/asv/image\"",
+        "/idleness/total/image\"",
+    ] {
+        let back = flowed.iter().filter(|l| l.contains(topic)).count();
+        assert!(back >= warned(topic), "{topic}: {maps:#?}");
+    }
+    assert!(
+        warned("/importance_estimate/image") >= 5
+            && warned("/idleness/asv/image") >= 4
+            && warned("/idleness/total/image") >= 1,
+        "{maps:#?}"
+    );
+    for l in &flowed {
+        assert!(silent_s(l) < 30.0 + 15.0, "{l}");
+    }
     println!("{stdout}");
 }
 

@@ -47,7 +47,7 @@ impl hetpatrol_params::Validate for RewardModel {
 }
 
 /// Which of the two maps a message carries.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum GuideMap {
     /// The importance estimate ω̂.
     Estimate,

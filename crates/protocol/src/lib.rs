@@ -62,5 +62,7 @@ pub use kinematics::{
 pub use reject::{Reject, RejectKind};
 pub use reports::{Claim, Goal, Report, SampleReport, SnapshotReport, VehiclePose, Watermarks};
 pub use roster::Roster;
-pub use silence::{Origin, StreamWatch, REREAD_BACKOFF_MAX_S, SILENT_INTERVALS, SILENT_MIN_S};
+pub use silence::{
+    LatestWatch, Origin, StreamWatch, REREAD_BACKOFF_MAX_S, SILENT_INTERVALS, SILENT_MIN_S,
+};
 pub use stamp::Stamp;

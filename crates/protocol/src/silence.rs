@@ -72,22 +72,77 @@ struct Publisher {
     heard: f64,
 }
 
-/// One vehicle's stream.
+/// How long one stream has been silent, its mean interval, and when it may next be read
+/// again.
 #[derive(Clone, Debug)]
-struct Stream {
+struct Silence {
     /// When something new was last heard (awake time).
     heard: f64,
     /// Mean interval between new messages, once two have come.
     interval: Option<f64>,
+    /// No second reading before this (awake time).
+    retry_at: f64,
+    /// The wait after the next reading.
+    backoff: f64,
+}
+
+impl Silence {
+    /// A stream watched from `t` as if just heard.
+    fn new(t: f64) -> Silence {
+        Silence {
+            heard: t,
+            interval: None,
+            retry_at: t,
+            backoff: SILENT_MIN_S,
+        }
+    }
+
+    /// A new message at `t` closes an interval of the stream, unless it is the stream's
+    /// `first`: that says nothing of the interval, the stream's start is not known.
+    fn interval_ends(&mut self, t: f64, first: bool) {
+        let gap = t - self.heard;
+        if !first {
+            self.interval = Some(match self.interval {
+                Some(i) => (1.0 - INTERVAL_WEIGHT) * i + INTERVAL_WEIGHT * gap,
+                None => gap,
+            });
+        }
+        self.heard = t;
+    }
+
+    /// The stream flows again at `t`: its next reading waits for a whole threshold of
+    /// silence, with the shortest backoff.
+    fn revived(&mut self, t: f64) {
+        self.retry_at = t;
+        self.backoff = SILENT_MIN_S;
+    }
+
+    /// Whether the stream is due for a reading at `t`, silent long enough or `forced` (a
+    /// gap), once the backoff of the last reading has passed; a reading now doubles the next
+    /// backoff.
+    fn due(&mut self, t: f64, forced: bool) -> bool {
+        let threshold = self
+            .interval
+            .map_or(SILENT_MIN_S, |i| (SILENT_INTERVALS * i).max(SILENT_MIN_S));
+        if (forced || t - self.heard >= threshold) && t >= self.retry_at {
+            self.retry_at = t + self.backoff;
+            self.backoff = (2.0 * self.backoff).min(REREAD_BACKOFF_MAX_S);
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// One vehicle's stream.
+#[derive(Clone, Debug)]
+struct Stream {
+    silence: Silence,
     publishers: Vec<Publisher>,
     /// Whether anything was heard, live or recovered.
     heard_any: bool,
     /// A live message skipped part of its publisher's count.
     gap: bool,
-    /// No second reading before this (awake time).
-    retry_at: f64,
-    /// The wait after the next reading.
-    backoff: f64,
 }
 
 /// The silence and the gaps of each vehicle's stream of one topic, in a free-running node.
@@ -110,13 +165,10 @@ impl StreamWatch {
                 (
                     a,
                     Stream {
-                        heard: t,
-                        interval: None,
+                        silence: Silence::new(t),
                         publishers: Vec::new(),
                         heard_any: false,
                         gap: false,
-                        retry_at: t,
-                        backoff: SILENT_MIN_S,
                     },
                 )
             })
@@ -144,12 +196,12 @@ impl StreamWatch {
         };
         s.record(origin, t, false);
         if newer {
-            s.interval_ends(t, first);
+            s.silence.interval_ends(t, first);
         }
         if gap {
             s.gap = true;
         } else if newer {
-            s.revived(t);
+            s.silence.revived(t);
         }
         newer && !gap
     }
@@ -169,14 +221,9 @@ impl StreamWatch {
         let t = self.clock.tick(now_s);
         let mut due = Vec::new();
         for (a, s) in &mut self.streams {
-            let threshold = s
-                .interval
-                .map_or(SILENT_MIN_S, |i| (SILENT_INTERVALS * i).max(SILENT_MIN_S));
-            if (s.gap || t - s.heard >= threshold) && t >= s.retry_at {
+            if s.silence.due(t, s.gap) {
                 due.push(*a);
                 s.gap = false;
-                s.retry_at = t + s.backoff;
-                s.backoff = (2.0 * s.backoff).min(REREAD_BACKOFF_MAX_S);
             }
         }
         due
@@ -195,8 +242,8 @@ impl StreamWatch {
             .is_none_or(|p| !p.numbers.has(origin.number));
         if new {
             s.record(origin, t, true);
-            s.heard = t;
-            s.revived(t);
+            s.silence.heard = t;
+            s.silence.revived(t);
         }
         new
     }
@@ -209,6 +256,95 @@ impl StreamWatch {
             .get(&agent)
             .and_then(|s| s.publishers.iter().find(|p| p.guid == origin.publisher))
             .is_some_and(|p| p.recovered.has(origin.number))
+    }
+}
+
+/// The silence of streams where only the newest message counts (a latched map of the fleet:
+/// each replaces the last, and a reader may skip some by design), keyed by `K`, in a
+/// free-running node. A stream is due for a second reading after the same silence as a
+/// [`StreamWatch`] stream, with the same backoff; a skipped count is no reason. Only a
+/// message newer than any heard from its publisher breaks the silence: a second reading
+/// also brings the copy of the last map that the node's own participant still holds, which
+/// says nothing of whether the publisher is heard.
+#[derive(Clone, Debug)]
+pub struct LatestWatch<K> {
+    clock: AwakeClock,
+    streams: BTreeMap<K, Latest>,
+}
+
+/// One stream of a [`LatestWatch`].
+#[derive(Clone, Debug)]
+struct Latest {
+    silence: Silence,
+    /// The highest number heard of each of the latest publishers.
+    publishers: Vec<([u8; 16], i64)>,
+}
+
+impl<K: Ord + Copy> LatestWatch<K> {
+    /// Watches the streams `keys` from wall time `now_s` (seconds), as if each had just been
+    /// heard.
+    pub fn new(keys: impl IntoIterator<Item = K>, now_s: f64) -> LatestWatch<K> {
+        let mut clock = AwakeClock::default();
+        let t = clock.tick(now_s);
+        let streams = keys
+            .into_iter()
+            .map(|k| {
+                (
+                    k,
+                    Latest {
+                        silence: Silence::new(t),
+                        publishers: Vec::new(),
+                    },
+                )
+            })
+            .collect();
+        LatestWatch { clock, streams }
+    }
+
+    /// A message of stream `key` from `origin` arrived at wall time `now_s`, on any
+    /// subscription. Returns whether it is newer than anything heard from its publisher:
+    /// then the stream flows. Keys not watched are ignored.
+    pub fn heard(&mut self, key: K, origin: Origin, now_s: f64) -> bool {
+        let t = self.clock.tick(now_s);
+        let Some(s) = self.streams.get_mut(&key) else {
+            return false;
+        };
+        let first = s.publishers.is_empty();
+        match s
+            .publishers
+            .iter_mut()
+            .find(|(guid, _)| *guid == origin.publisher)
+        {
+            Some((_, highest)) if *highest >= origin.number => return false,
+            Some((_, highest)) => *highest = origin.number,
+            None => {
+                if s.publishers.len() >= PUBLISHERS_KEPT {
+                    s.publishers.remove(0);
+                }
+                s.publishers.push((origin.publisher, origin.number));
+            }
+        }
+        s.silence.interval_ends(t, first);
+        s.silence.revived(t);
+        true
+    }
+
+    /// The streams due for a second reading at wall time `now_s`; each is not due again
+    /// before its backoff has passed, which doubles at every reading until it is heard again.
+    pub fn due(&mut self, now_s: f64) -> Vec<K> {
+        let t = self.clock.tick(now_s);
+        self.streams
+            .iter_mut()
+            .filter_map(|(k, s)| s.silence.due(t, false).then_some(*k))
+            .collect()
+    }
+
+    /// Seconds of the node's running time since stream `key` last brought something new
+    /// (since the watch began, if never), as of the latest call.
+    pub fn silent_s(&self, key: K) -> f64 {
+        self.streams
+            .get(&key)
+            .map_or(0.0, |s| self.clock.now() - s.silence.heard)
     }
 }
 
@@ -295,26 +431,6 @@ impl Stream {
         if recovered {
             p.recovered.insert(origin.number);
         }
-    }
-
-    /// A new live message at `t` closes an interval of the stream, unless it is the
-    /// stream's `first`: that says nothing of the interval, the stream's start is not known.
-    fn interval_ends(&mut self, t: f64, first: bool) {
-        let gap = t - self.heard;
-        if !first {
-            self.interval = Some(match self.interval {
-                Some(i) => (1.0 - INTERVAL_WEIGHT) * i + INTERVAL_WEIGHT * gap,
-                None => gap,
-            });
-        }
-        self.heard = t;
-    }
-
-    /// The stream flows again at `t`: its next reading waits for a whole threshold of
-    /// silence, with the shortest backoff.
-    fn revived(&mut self, t: f64) {
-        self.retry_at = t;
-        self.backoff = SILENT_MIN_S;
     }
 }
 
@@ -548,6 +664,57 @@ mod tests {
             }
         }
         assert!(at(&times, &[0.05, 3.05, 9.05]), "{times:?}");
+    }
+
+    /// Steps a latest-value watch's wall clock as [`due_times`] does, for its key 0.
+    fn latest_due_times(w: &mut LatestWatch<u8>, from: f64, to: f64) -> Vec<f64> {
+        let ticks = (from * 20.0).round() as i64..=(to * 20.0).round() as i64;
+        ticks
+            .map(|k| k as f64 / 20.0)
+            .filter(|&t| w.due(t).contains(&0))
+            .collect()
+    }
+
+    #[test]
+    fn a_latest_value_stream_is_read_again_when_silent_and_not_while_it_flows() {
+        let mut w = LatestWatch::new([0u8, 1], 0.0);
+        // A map every second for 10 s: never due, whatever the other stream does.
+        for k in 0..=10 {
+            let t = f64::from(k);
+            assert!(w.heard(0, o(1, i64::from(k) + 1), t));
+            assert!(latest_due_times(&mut w, t + 0.05, t + 0.95).is_empty());
+        }
+        assert!(w.silent_s(0) < 1.0);
+        // Then silence: due four intervals after the last (the 3 s floor is less), then
+        // with the doubling backoff.
+        assert!(at(
+            &latest_due_times(&mut w, 11.0, 40.0),
+            &[14.0, 17.0, 23.0, 35.0]
+        ));
+        assert!((w.silent_s(0) - 30.0).abs() < 0.1);
+        // Heard again: the backoff starts over, and the 30 s gap weighs in the mean interval
+        // (0.8 × 1 s + 0.2 × 30 s = 6.8 s), so the next reading waits 4 × 6.8 s.
+        assert!(w.heard(0, o(1, 40), 40.0));
+        assert!(at(&latest_due_times(&mut w, 40.05, 70.0), &[67.2]));
+        // A key not watched is ignored.
+        assert!(!w.heard(7, o(1, 1), 71.0));
+        assert_eq!(w.silent_s(7), 0.0);
+    }
+
+    #[test]
+    fn a_copy_of_a_map_already_heard_does_not_break_the_silence() {
+        let mut w = LatestWatch::new([0u8], 0.0);
+        assert!(w.heard(0, o(1, 5), 0.0));
+        // A second reading at 3 s brings the last map again (the participant's own copy),
+        // and an older one: neither is news, so the stream stays due on schedule.
+        assert!(at(&latest_due_times(&mut w, 0.05, 3.0), &[3.0]));
+        assert!(!w.heard(0, o(1, 5), 3.05));
+        assert!(!w.heard(0, o(1, 4), 3.1));
+        assert!(at(&latest_due_times(&mut w, 3.15, 6.5), &[6.0]));
+        assert!((w.silent_s(0) - 6.5).abs() < 0.1);
+        // A restarted publisher's first map is news, whatever its number.
+        assert!(w.heard(0, o(2, 1), 6.5));
+        assert!(w.silent_s(0) < 0.1);
     }
 
     #[test]

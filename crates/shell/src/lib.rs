@@ -16,6 +16,9 @@
 //! * [`RosNode`] — a node with name resolution and remaps, whose publishers ([`Out`]) and
 //!   subscriptions ([`In`]) are made from the typed topics of `hetpatrol_msgs::topics`, so a
 //!   topic's name, type and QoS cannot disagree between nodes.
+//! * [`Recovery`], [`LatestReadings`] — what a free-running node reads again from its
+//!   publishers' history: the samples and snapshots published before its start or held back
+//!   by a stalled stream, and the newest map of a map stream gone silent.
 //! * [`Shutdown`] — Ctrl-C (SIGINT/SIGTERM) or a caller's request ends every node loop, so
 //!   participants leave cleanly.
 //! * [`health`] — whether the process's DDS participants still run: RustDDS ends their
@@ -42,6 +45,7 @@ mod driver;
 pub mod edge;
 pub mod health;
 mod history;
+mod latest;
 mod node;
 pub mod parameters;
 pub mod qos;
@@ -55,6 +59,7 @@ pub use args::{expand, normalise_namespace, resolve, RosArgs};
 pub use context::{Discovery, Range, MAX_DOMAIN_ID};
 pub use driver::{wall_stamp, Incoming, Inputs, WallClock};
 pub use history::{Recovery, HISTORY_SETTLE};
+pub use latest::LatestReadings;
 pub use node::{origin, ros_name, Arrived, In, NodeSetup, Out, RosNode};
 pub use parameters::ParameterTable;
 pub use runtime::{

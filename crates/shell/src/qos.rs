@@ -17,7 +17,8 @@ coordinator's `/tf` never did in the 20 s after the heal in 2 runs of 2, and wit
 volatile, one ASV's claims did not in 1 run of 2, while the samples, read volatile, resumed
 at once in every run. Read volatile, they all resume within a second of the heal
 (`tests/partition.rs`). The latched map-class topics stay transient local: a node that starts
-late must still get the map and the latest maps.
+late must still get the map and the latest maps. A guided planner reads a map stream gone
+silent again from its publisher's history ([`crate::LatestReadings`]).
 */
 use std::time::Duration;
 

@@ -217,6 +217,12 @@ impl AsvNode {
         self.decision = None;
     }
 
+    /// The estimate and idleness map a guided planner plans on (the fresh state until
+    /// maps come).
+    pub fn guidance(&self) -> &Guidance {
+        &self.guidance
+    }
+
     /// Whether the planner reads the estimate and the idleness map.
     pub fn guided(&self) -> bool {
         self.guided.is_some() || self.params.planner == AsvPlanner::Ddqn

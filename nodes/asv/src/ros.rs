@@ -5,7 +5,7 @@
 //! | in | `/tf` | `tf2_msgs/TFMessage`: every vehicle's pose (its own, with `bridge: sim`) | tf |
 //! | in | `/<vehicle>/claim` of every other vehicle | `hetpatrol_msgs/GoalClaim`: the other planners' goals | command |
 //! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
-//! | in | `/importance_estimate/image`, `/idleness/asv/image` (guided planners) | `sensor_msgs/Image` (32FC1, stamped with their state) | map |
+//! | in | `/importance_estimate/image`, `/idleness/asv/image` (guided planners; free running, a silent one is read again from its publisher's history: `LatestReadings`) | `sensor_msgs/Image` (32FC1, stamped with their state) | map |
 //! | in | `pose`, `fix` (`bridge: ros`) | `geometry_msgs/PoseStamped`, `sensor_msgs/NavSatFix` | sensor, best effort |
 //! | in | `mavros/global_position/global` (`bridge: mavros`) | `sensor_msgs/NavSatFix` | sensor best effort |
 //! | out | `goal`, `goal/fix` | `geometry_msgs/PoseStamped` (map), `sensor_msgs/NavSatFix` | command |
@@ -19,16 +19,17 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
+use hetpatrol_grid::GridMap;
 use hetpatrol_msgs::hetpatrol_msgs::GoalClaim;
 use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
-use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, RewardModel};
+use hetpatrol_msgs::topics::{self, Topic};
+use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, Origin, Reject, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg,
-    VehicleOut, VehicleUpdate, WallClock,
+    ClaimsIn, Error, FleetTime, Incoming, Inputs, LatestReadings, NodeSetup, TimeMsg, VehicleIn,
+    VehicleMsg, VehicleOut, VehicleUpdate, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -40,7 +41,7 @@ enum In {
     Vehicle(VehicleMsg),
     Time(TimeMsg),
     /// A guidance map's image.
-    Guide(GuideMap, Image),
+    Guide(GuideMap, Image, Origin),
 }
 
 /// The agent of a node's namespace token (`asv_3`), which must be of `kind`.
@@ -59,11 +60,11 @@ pub fn agent_of(token: &str, kind: AgentKind) -> Result<AgentId, Error> {
         })
 }
 
-/// Runs ASV node `k` (from its namespace) until shutdown.
+/// Runs ASV node `k` (from its namespace) until shutdown; returns its planner.
 ///
 /// # Errors
 /// Setup failures.
-pub fn run(setup: &NodeSetup) -> Result<(), Error> {
+pub fn run(setup: &NodeSetup) -> Result<AsvNode, Error> {
     let agent = agent_of(setup.namespace_token(), AgentKind::Asv)?;
     let params: AsvParams = setup.node_params("asv")?;
     let table = setup.parameter_table(&params, &[]);
@@ -124,13 +125,17 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     };
     let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     if let Some((e, i)) = &guidance {
-        inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
-        inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));
+        inputs.add_with_origin(e, |m, o| In::Guide(GuideMap::Estimate, m, o));
+        inputs.add_with_origin(i, |m, o| In::Guide(GuideMap::Idleness, m, o));
     }
     inputs.add(&tf, In::Tf);
     claims.add_to(&mut inputs, In::Claim);
     time.add_to(&mut inputs, In::Time);
     ins.add_to(&mut inputs, In::Vehicle);
+    // Free running, a guide map gone silent is read again from its publisher's history.
+    let mut rereads = (guidance.is_some() && !lockstep).then(|| {
+        LatestReadings::new([GuideMap::Estimate, GuideMap::Idleness].map(|m| (m, guide_topic(m))))
+    });
     let clock = WallClock::new();
     let mut out = Vec::new();
     tracing::info!(node = %name, %agent, ?bridge, "planner ready");
@@ -141,10 +146,10 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
             Incoming::Msg(In::Claim(a, _)) => claims.topic_of(*a),
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
             Incoming::Msg(In::Time(_)) => topics::LOCKSTEP_TICK.name,
-            Incoming::Msg(In::Guide(GuideMap::Estimate, _)) => {
+            Incoming::Msg(In::Guide(GuideMap::Estimate, ..)) => {
                 topics::IMPORTANCE_ESTIMATE_IMAGE.name
             }
-            Incoming::Msg(In::Guide(GuideMap::Idleness, _)) => topics::ASV_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Guide(GuideMap::Idleness, ..)) => topics::ASV_IDLENESS_IMAGE.name,
             _ => "(clock)",
         };
         match item {
@@ -175,21 +180,25 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok(t) => core.handle(AsvInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
-            Incoming::Msg(In::Guide(which, img)) => match cv::field_from_image(&map, &img) {
-                Ok((stamp, field)) => core.handle(
-                    AsvInput::Guidance {
-                        map: which,
-                        stamp,
-                        field: &field,
-                    },
-                    &mut out,
-                ),
-                Err(r) => rejects.refuse(&name, from, &r),
-            },
+            Incoming::Msg(In::Guide(which, img, origin)) => {
+                if let Some(r) = rereads.as_mut() {
+                    r.heard(which, origin, &name);
+                }
+                if let Err(r) = guide(&mut core, &map, which, &img, &mut out) {
+                    rejects.refuse(&name, from, &r);
+                }
+            }
             Incoming::Undecodable { topic, error } => {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
             Incoming::Tick => {}
+        }
+        if let Some(r) = rereads.as_mut() {
+            r.reread(&mut node, &rejects, &name, |which, img| {
+                if let Err(r) = guide(&mut core, &map, which, &img, &mut out) {
+                    rejects.refuse(&name, guide_topic(which).name, &r);
+                }
+            });
         }
         if time.is_wall() {
             core.handle(AsvInput::Time(clock.now()), &mut out);
@@ -205,5 +214,36 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         }
         ControlFlow::Continue(Duration::from_millis(100))
     })?;
+    Ok(core)
+}
+
+/// The topic of guide map `which`.
+fn guide_topic(which: GuideMap) -> Topic<Image> {
+    match which {
+        GuideMap::Estimate => topics::IMPORTANCE_ESTIMATE_IMAGE,
+        GuideMap::Idleness => topics::ASV_IDLENESS_IMAGE,
+    }
+}
+
+/// Hands guide map `which` to the core.
+///
+/// # Errors
+/// An image that does not fit the map.
+fn guide(
+    core: &mut AsvNode,
+    map: &GridMap,
+    which: GuideMap,
+    img: &Image,
+    out: &mut Vec<AsvOutput>,
+) -> Result<(), Reject> {
+    let (stamp, field) = cv::field_from_image(map, img)?;
+    core.handle(
+        AsvInput::Guidance {
+            map: which,
+            stamp,
+            field: &field,
+        },
+        out,
+    );
     Ok(())
 }

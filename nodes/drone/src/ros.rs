@@ -7,7 +7,7 @@
 //! | in | `/tf` | `tf2_msgs/TFMessage`: the drone's pose (with `bridge: sim`) | tf |
 //! | in | `pose`, `fix`, `mavros/global_position/global` | a bridged drone's pose (see [`hetpatrol_shell::VehicleIn`]) | sensor |
 //! | in | `/lockstep/tick` (lockstep), `/clock` (sim time without lockstep) | the fleet's time, which poses are checked against (else the wall clock) | map, clock |
-//! | in | `/importance_estimate/image`, `/idleness/total/image`, `/<vehicle>/claim` of every other vehicle (guided planner) | `sensor_msgs/Image` (32FC1, stamped with their state), `hetpatrol_msgs/GoalClaim` | map, command |
+//! | in | `/importance_estimate/image`, `/idleness/total/image`, `/<vehicle>/claim` of every other vehicle (guided planner; free running, a silent map is read again from its publisher's history: `LatestReadings`) | `sensor_msgs/Image` (32FC1, stamped with their state), `hetpatrol_msgs/GoalClaim` | map, command |
 //! | out | `snapshot` (`/drone_k/snapshot`) | `hetpatrol_msgs/DroneSnapshot` (filtered, canonical filter name) | sensor |
 //! | out | `goal`, `goal/fix`, `claim` | the next photo position | command |
 //!
@@ -16,16 +16,17 @@
 use std::ops::ControlFlow;
 use std::time::Duration;
 
+use hetpatrol_grid::GridMap;
 use hetpatrol_msgs::hetpatrol_msgs::{DroneSnapshot, GoalClaim};
 use hetpatrol_msgs::sensor_msgs::Image;
 use hetpatrol_msgs::tf2_msgs::TFMessage;
-use hetpatrol_msgs::topics;
-use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, RewardModel};
+use hetpatrol_msgs::topics::{self, Topic};
+use hetpatrol_protocol::{AgentId, AgentKind, GuideMap, Origin, Reject, RewardModel};
 use hetpatrol_shell::convert as cv;
 use hetpatrol_shell::services;
 use hetpatrol_shell::{
-    ClaimsIn, Error, FleetTime, Incoming, Inputs, NodeSetup, TimeMsg, VehicleIn, VehicleMsg,
-    VehicleOut, VehicleUpdate, WallClock,
+    ClaimsIn, Error, FleetTime, Incoming, Inputs, LatestReadings, NodeSetup, TimeMsg, VehicleIn,
+    VehicleMsg, VehicleOut, VehicleUpdate, WallClock,
 };
 use hetpatrol_world::WorldParams;
 
@@ -37,7 +38,7 @@ enum In {
     Vehicle(VehicleMsg),
     Time(TimeMsg),
     /// A guidance map's image.
-    Guide(GuideMap, Image),
+    Guide(GuideMap, Image, Origin),
     Claim(AgentId, GoalClaim),
 }
 
@@ -113,24 +114,28 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     };
     let mut inputs = Inputs::new().serve(node.services(table, services::read_only)?);
     if let Some((e, i, c)) = &guidance {
-        inputs.add(e, |m| In::Guide(GuideMap::Estimate, m));
-        inputs.add(i, |m| In::Guide(GuideMap::Idleness, m));
+        inputs.add_with_origin(e, |m, o| In::Guide(GuideMap::Estimate, m, o));
+        inputs.add_with_origin(i, |m, o| In::Guide(GuideMap::Idleness, m, o));
         c.add_to(&mut inputs, In::Claim);
     }
     inputs.add(&captures, In::Capture);
     inputs.add(&tf, In::Tf);
     time.add_to(&mut inputs, In::Time);
     ins.add_to(&mut inputs, In::Vehicle);
+    // Free running, a guide map gone silent is read again from its publisher's history.
+    let mut rereads = (guidance.is_some() && !lockstep).then(|| {
+        LatestReadings::new([GuideMap::Estimate, GuideMap::Idleness].map(|m| (m, guide_topic(m))))
+    });
     let clock = WallClock::new();
     let mut out = Vec::new();
     tracing::info!(node = %name, %agent, camera = core.camera().filter().name(), "drone camera ready");
     inputs.run(&setup.shutdown, |item| {
         // Which topic a refusal by the core is about.
         let from = match &item {
-            Incoming::Msg(In::Guide(GuideMap::Estimate, _)) => {
+            Incoming::Msg(In::Guide(GuideMap::Estimate, ..)) => {
                 topics::IMPORTANCE_ESTIMATE_IMAGE.name
             }
-            Incoming::Msg(In::Guide(GuideMap::Idleness, _)) => topics::TOTAL_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Guide(GuideMap::Idleness, ..)) => topics::TOTAL_IDLENESS_IMAGE.name,
             Incoming::Msg(In::Claim(a, _)) => guidance
                 .as_ref()
                 .map_or(topics::CLAIM.name, |(_, _, c)| c.topic_of(*a)),
@@ -166,17 +171,14 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 Ok(t) => core.handle(DroneInput::Time(t), &mut out),
                 Err(r) => rejects.refuse(&name, topics::LOCKSTEP_TICK.name, &r),
             },
-            Incoming::Msg(In::Guide(which, img)) => match cv::field_from_image(&map, &img) {
-                Ok((stamp, field)) => core.handle(
-                    DroneInput::Guidance {
-                        map: which,
-                        stamp,
-                        field: &field,
-                    },
-                    &mut out,
-                ),
-                Err(r) => rejects.refuse(&name, from, &r),
-            },
+            Incoming::Msg(In::Guide(which, img, origin)) => {
+                if let Some(r) = rereads.as_mut() {
+                    r.heard(which, origin, &name);
+                }
+                if let Err(r) = guide(&mut core, &map, which, &img, &mut out) {
+                    rejects.refuse(&name, from, &r);
+                }
+            }
             Incoming::Msg(In::Claim(a, m)) => {
                 // Claims come only to a guided planner, which has the subscriptions.
                 if let Some((_, _, claims)) = &guidance {
@@ -190,6 +192,13 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
                 rejects.reject(&name, &topic, "undecodable", &error)
             }
             Incoming::Tick => {}
+        }
+        if let Some(r) = rereads.as_mut() {
+            r.reread(&mut node, &rejects, &name, |which, img| {
+                if let Err(r) = guide(&mut core, &map, which, &img, &mut out) {
+                    rejects.refuse(&name, guide_topic(which).name, &r);
+                }
+            });
         }
         if time.is_wall() {
             core.handle(DroneInput::Time(clock.now()), &mut out);
@@ -208,5 +217,36 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
         }
         ControlFlow::Continue(Duration::from_millis(100))
     })?;
+    Ok(())
+}
+
+/// The topic of guide map `which`.
+fn guide_topic(which: GuideMap) -> Topic<Image> {
+    match which {
+        GuideMap::Estimate => topics::IMPORTANCE_ESTIMATE_IMAGE,
+        GuideMap::Idleness => topics::TOTAL_IDLENESS_IMAGE,
+    }
+}
+
+/// Hands guide map `which` to the core.
+///
+/// # Errors
+/// An image that does not fit the map.
+fn guide(
+    core: &mut DroneNode,
+    map: &GridMap,
+    which: GuideMap,
+    img: &Image,
+    out: &mut Vec<DroneOutput>,
+) -> Result<(), Reject> {
+    let (stamp, field) = cv::field_from_image(map, img)?;
+    core.handle(
+        DroneInput::Guidance {
+            map: which,
+            stamp,
+            field: &field,
+        },
+        out,
+    );
     Ok(())
 }
