@@ -199,16 +199,42 @@ def rss_of_tree(pid: int) -> int:
     return total
 
 
-def soak(work: Path, rows, seconds: float, estimator: str, label: str):
+def rss_of_nodes(pid: int) -> dict:
+    """Resident set of each node process that `pid` started (`launch --processes`), kB, by
+    namespace and node ("/asv_0 asv"), and of the launcher itself ("launch")."""
+    out = {}
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as f:
+            children = [int(c) for c in f.read().split()]
+    except OSError:
+        return out
+    for p in [pid] + children:
+        try:
+            with open(f"/proc/{p}/cmdline") as f:
+                argv = f.read().split("\0")
+            name = (f"{argv[argv.index('--ns') + 1]} {argv[argv.index('--node') + 1]}"
+                    if "--node" in argv and "--ns" in argv else "launch")
+            out[name] = rss_of_tree(p)
+        except (OSError, ValueError, IndexError):
+            pass
+    return out
+
+
+def soak(work: Path, rows, seconds: float, estimator: str, label: str, processes=False):
     """The DDS fleet (threads, lockstep, the embedded lake) at --rtf 0 for about `seconds`:
     as many events as this machine runs in that time, RSS sampled every 6 s (printed every
     minute, the series written to target/reliability/soak-<estimator>.csv), then its final
-    metrics against the headless fleet of the same seed and event count."""
+    metrics against the headless fleet of the same seed and event count. With `processes`,
+    one process per node, each node's RSS judged on its own as well (the series in
+    soak-<estimator>-nodes.csv): which node holds what a growing total holds."""
+    nodes = []
+
     def run(events, every=None):
         csv = work / "soak.csv"
         cmd = [str(EXE), "launch", "--quiet", "--rtf", "0", "--duration", "100000d",
                "--events", str(events), "--seed", "10000", "--estimator", estimator,
                "--domain", str(next(DOMAINS)), "--csv", str(csv), "--png", str(work / "soak.png")]
+        cmd += ["--processes"] if processes else []
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "HETPATROL_LOG": "warn"})
         t0, samples, err = time.time(), [], []
@@ -220,6 +246,8 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
             time.sleep(0.5)
             if step and time.time() - t0 >= step * (len(samples) + 1):
                 samples.append((time.time() - t0, rss_of_tree(p.pid)))
+                if processes:
+                    nodes.append((samples[-1][0], rss_of_nodes(p.pid)))
                 if len(samples) % 10 == 0:
                     print(f"soak {label}: {samples[-1][0]:.0f} s, RSS "
                           f"{samples[-1][1] / 1024:.1f} MiB", flush=True)
@@ -235,9 +263,24 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     wall, _, _, _ = run(cal)
     rate = (cal - cal // 10) / max(wall - short, 1e-3)
     events = max(cal, int(rate * seconds))
+    nodes.clear()
     wall, samples, csv, err = run(events, every=60 if seconds >= 600 else seconds / 10)
     series = ROOT / "target" / "reliability" / f"soak-{estimator}.csv"
     series.write_text("seconds,rss_kib\n" + "".join(f"{t:.1f},{kb}\n" for t, kb in samples))
+    per_node = ""
+    if processes:
+        (ROOT / "target" / "reliability" / f"soak-{estimator}-nodes.csv").write_text(
+            "seconds,node,rss_kib\n" + "".join(f"{t:.1f},{n},{kb}\n"
+                                               for t, by in nodes for n, kb in sorted(by.items())))
+        names = sorted({n for _, by in nodes for n in by})
+        verdicts = {n: rss_verdict([(t, by[n]) for t, by in nodes if n in by], wall)
+                    for n in names}
+        for n in names:
+            print(f"soak {label}: {n}: {verdicts[n]}", flush=True)
+        # Every node that grows, by name; the rest as a count.
+        grows = [f"{n} {v}" for n, v in verdicts.items() if v.startswith("grows")]
+        per_node = ("; per node: " + ("; ".join(grows) if grows else "none grows") +
+                    f" ({len(names) - len(grows)} of {len(names)} processes flat or falling)")
     rejected = len(re.findall(r"rejected a message", err))
     last = csv[-1]
     h = json.loads(subprocess.run(
@@ -252,12 +295,12 @@ def soak(work: Path, rows, seconds: float, estimator: str, label: str):
     rows.append({
         "part": "soak",
         "case": label,
-        "load": f"default fleet, lockstep at --rtf 0: {events} events in {wall / 60:.0f} min "
-                f"({events / wall:.0f}/s)",
+        "load": f"default fleet, lockstep at --rtf 0{', one process per node' if processes else ''}: "
+                f"{events} events in {wall / 60:.0f} min ({events / wall:.0f}/s)",
         "inputs": f"{rejected} rejections logged",
         "lost": ("same final metrics as headless" if d < 1e-5
                  else f"final metrics differ from headless by {d:.2e}"),
-        "recover": rss_verdict(samples, wall),
+        "recover": rss_verdict(samples, wall) + per_node,
     })
     print(rows[-1], flush=True)
 
@@ -338,6 +381,8 @@ def main():
     ap.add_argument("--vae-soak", type=float, default=3600,
                     help="soak seconds with the VAE (at its 3 events a second the bounded "
                          "histories take some 20 minutes to fill)")
+    ap.add_argument("--soak-processes", action="store_true",
+                    help="soak one process per node, each node's RSS judged on its own too")
     ap.add_argument("--fuzz-runs", type=int, default=1_000_000)
     ap.add_argument("--fuzz-targets", default="",
                     help="comma-separated libFuzzer targets (default: every one); the rows of "
@@ -361,13 +406,17 @@ def main():
             elif part == "soak":
                 # --soak 0 or --vae-soak 0 skips that run and keeps its row from the run before.
                 ran = []
+                per = ", per node" if a.soak_processes else ""
                 if a.soak > 0:
-                    soak(work, rows, a.soak, "miopic", f"{a.soak / 60:.0f} min, miopic")
-                    ran.append("miopic")
+                    soak(work, rows, a.soak, "miopic", f"{a.soak / 60:.0f} min, miopic{per}",
+                         a.soak_processes)
+                    ran.append(f"miopic{per}")
                 if a.vae_soak > 0:
-                    soak(work, rows, a.vae_soak, "vae", f"{a.vae_soak / 60:.0f} min, shipped VAE-UNet")
-                    ran.append("VAE")
-                rows = kept_rows(store, part, lambda r: not any(k in r["case"] for k in ran)) + rows
+                    soak(work, rows, a.vae_soak, "vae",
+                         f"{a.vae_soak / 60:.0f} min, shipped VAE-UNet{per}", a.soak_processes)
+                    ran.append(f"VAE-UNet{per}")
+                rows = kept_rows(store, part,
+                                 lambda r: not any(r["case"].endswith(k) for k in ran)) + rows
             elif part == "fuzz":
                 named = [t for t in a.fuzz_targets.split(",") if t]
                 fuzz(rows, a.fuzz_runs, named)
