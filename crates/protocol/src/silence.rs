@@ -1,5 +1,6 @@
-//! When a vehicle's reliable data stream counts as stalled or broken, and which of the
-//! messages a second reading of the publisher's history brings the node still lacks.
+//! When a vehicle's reliable data stream (or a latched map) counts as stalled or broken, and
+//! which of the messages a second reading of the publisher's history brings the node still
+//! lacks.
 //!
 //! Under load, across a lossy link, RustDDS 0.15.1 now and then leaves a reliable stream
 //! stalled for good: the reader stops receiving one publisher's samples while the same two
@@ -26,6 +27,11 @@
 //! repeat. The live subscription may wake up later and bring what the second reading gave
 //! first: those copies are forgiven ([`StreamWatch::forgive`]), not counted as a publisher's
 //! fault, and so are the live copies of what the history taken at the node's start gave.
+//!
+//! A latched map of the fleet (the estimate, an idleness map) needs less: only its newest
+//! message counts, so [`LatestWatch`] watches its silence alone, by the same rule and
+//! backoff, and takes a message as news only when it is newer than any heard from its
+//! publisher.
 //!
 //! Silence is measured on the node's [`AwakeClock`], so a node that was itself frozen does
 //! not read every stream again on waking.
