@@ -188,10 +188,8 @@ def rss_of_tree(pid: int) -> int:
     total, todo = 0, [pid]
     while todo:
         p = todo.pop()
+        total += rss_of(p)
         try:
-            with open(f"/proc/{p}/status") as f:
-                m = re.search(r"VmRSS:\s+(\d+)", f.read())
-                total += int(m.group(1)) if m else 0
             with open(f"/proc/{p}/task/{p}/children") as f:
                 todo += [int(c) for c in f.read().split()]
         except OSError:
@@ -199,9 +197,20 @@ def rss_of_tree(pid: int) -> int:
     return total
 
 
+def rss_of(pid: int) -> int:
+    """Resident set of `pid` alone, kB (0 once it is gone)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            m = re.search(r"VmRSS:\s+(\d+)", f.read())
+            return int(m.group(1)) if m else 0
+    except OSError:
+        return 0
+
+
 def rss_of_nodes(pid: int) -> dict:
     """Resident set of each node process that `pid` started (`launch --processes`), kB, by
-    namespace and node ("/asv_0 asv"), and of the launcher itself ("launch")."""
+    namespace and node ("/asv_0 asv"), and of the launcher itself with the nodes it keeps in
+    its own process, the monitor's among them ("launch")."""
     out = {}
     try:
         with open(f"/proc/{pid}/task/{pid}/children") as f:
@@ -214,7 +223,7 @@ def rss_of_nodes(pid: int) -> dict:
                 argv = f.read().split("\0")
             name = (f"{argv[argv.index('--ns') + 1]} {argv[argv.index('--node') + 1]}"
                     if "--node" in argv and "--ns" in argv else "launch")
-            out[name] = rss_of_tree(p)
+            out[name] = rss_of(p)
         except (OSError, ValueError, IndexError):
             pass
     return out
