@@ -495,11 +495,16 @@ pub const DIAGNOSTICS: Topic<DiagnosticArray> = Topic::global("/diagnostics", Qo
 // ---- Per-vehicle topics (relative to the vehicle namespace) -------------------------------
 
 /// The vehicle's pose in `map` (`/asv_0/pose`), on every move; the world publishes it for
-/// simulated vehicles.
-pub const POSE: Topic<PoseStamped> = vehicle("pose", QosClass::Sensor);
+/// simulated vehicles. Its writers keep no more than its history holds
+/// ([`Topic::retaining`]): in a simulated fleet no node reads it (planners follow `/tf`), and
+/// a writer no reader has matched otherwise keeps RustDDS's 8,192 samples, for each vehicle.
+pub const POSE: Topic<PoseStamped> =
+    vehicle("pose", QosClass::Sensor).retaining(QosClass::Sensor.depth());
 
 /// The vehicle's GNSS fix (`/asv_0/fix`); simulated vehicles derive it from the map datum.
-pub const FIX: Topic<NavSatFix> = vehicle("fix", QosClass::Sensor);
+/// Bounded as [`POSE`] is, for the same reason.
+pub const FIX: Topic<NavSatFix> =
+    vehicle("fix", QosClass::Sensor).retaining(QosClass::Sensor.depth());
 
 /// Water samples of one ASV (`/asv_0/water_sample`).
 pub const WATER_SAMPLE: Topic<WaterSample> =
