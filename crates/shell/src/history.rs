@@ -219,17 +219,12 @@ fn open_due<T>(
     T: hetpatrol_msgs::RosType + serde::de::DeserializeOwned + 'static,
 {
     for &a in due {
-        let id = a.to_string();
-        let opened = node.topic_name(topic, Some(&id)).and_then(|name| {
-            if node.histories_known(std::slice::from_ref(&name))?[0] {
-                node.history(topic, Some(&id)).map(|r| Some((name, r)))
-            } else {
-                Ok(None)
-            }
-        });
-        match opened {
-            Ok(Some((name, r))) => {
-                tracing::debug!(topic = %name, "silent or skipping: reading its publisher's history again");
+        match node.history_if_kept(topic, Some(&a.to_string())) {
+            Ok(Some(r)) => {
+                tracing::debug!(
+                    topic = r.topic(),
+                    "silent or skipping: reading its publisher's history again"
+                );
                 readers.insert(a, r);
             }
             Ok(None) => {}

@@ -108,14 +108,7 @@ where
                     "no map for a while, not even from its publisher's history: planning on the last one"
                 );
             }
-            let opened = node.topic_name(&topic, None).and_then(|name| {
-                if node.histories_known(std::slice::from_ref(&name))?[0] {
-                    node.history(&topic, None).map(Some)
-                } else {
-                    Ok(None)
-                }
-            });
-            match opened {
+            match node.history_if_kept(&topic, None) {
                 Ok(Some(r)) => {
                     tracing::debug!(
                         topic = topic.name,

@@ -432,6 +432,25 @@ impl RosNode {
         self.subscription_with(topic, agent, qos)
     }
 
+    /// A [`RosNode::history`] subscription to `topic` (of `agent`), if discovery knows a
+    /// transient-local publisher of it ([`RosNode::histories_known`]); `None` otherwise, as
+    /// for a real vehicle's volatile publisher, which keeps nothing to read.
+    ///
+    /// # Errors
+    /// [`Error::Args`] for a bad name, [`Error::Dds`].
+    pub fn history_if_kept<T: RosType + DeserializeOwned + 'static>(
+        &mut self,
+        topic: &Topic<T>,
+        agent: Option<&str>,
+    ) -> Result<Option<In<T>>, Error> {
+        let name = self.topic_name(topic, agent)?;
+        if self.histories_known(std::slice::from_ref(&name))?[0] {
+            self.history(topic, agent).map(Some)
+        } else {
+            Ok(None)
+        }
+    }
+
     /// Recovers the history of sensor `topic` of every vehicle of `agents` ([`RosNode::history`]):
     /// subscribes to all of them, waits at least `settle` and until discovery knows a durable
     /// publisher of each (at most [`HISTORY_DISCOVERY_LIMIT`]), then hands each message (or
