@@ -117,8 +117,8 @@ pub fn run(setup: &NodeSetup) -> Result<AsvNode, Error> {
     let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let guidance = if core.guided() {
         Some((
-            node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
-            node.subscription(&topics::ASV_IDLENESS_IMAGE, None)?,
+            node.subscription(&guide_topic(GuideMap::Estimate), None)?,
+            node.subscription(&guide_topic(GuideMap::Idleness), None)?,
         ))
     } else {
         None
@@ -146,10 +146,7 @@ pub fn run(setup: &NodeSetup) -> Result<AsvNode, Error> {
             Incoming::Msg(In::Claim(a, _)) => claims.topic_of(*a),
             Incoming::Msg(In::Vehicle(m)) => ins.topic_of(m),
             Incoming::Msg(In::Time(_)) => topics::LOCKSTEP_TICK.name,
-            Incoming::Msg(In::Guide(GuideMap::Estimate, ..)) => {
-                topics::IMPORTANCE_ESTIMATE_IMAGE.name
-            }
-            Incoming::Msg(In::Guide(GuideMap::Idleness, ..)) => topics::ASV_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Guide(which, ..)) => guide_topic(*which).name,
             _ => "(clock)",
         };
         match item {

@@ -105,8 +105,8 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     let time = FleetTime::subscribe(&mut node, lockstep, sim_time)?;
     let guidance = if core.guided() {
         Some((
-            node.subscription(&topics::IMPORTANCE_ESTIMATE_IMAGE, None)?,
-            node.subscription(&topics::TOTAL_IDLENESS_IMAGE, None)?,
+            node.subscription(&guide_topic(GuideMap::Estimate), None)?,
+            node.subscription(&guide_topic(GuideMap::Idleness), None)?,
             ClaimsIn::new(&mut node, fleet, Some(agent))?,
         ))
     } else {
@@ -132,10 +132,7 @@ pub fn run(setup: &NodeSetup) -> Result<(), Error> {
     inputs.run(&setup.shutdown, |item| {
         // Which topic a refusal by the core is about.
         let from = match &item {
-            Incoming::Msg(In::Guide(GuideMap::Estimate, ..)) => {
-                topics::IMPORTANCE_ESTIMATE_IMAGE.name
-            }
-            Incoming::Msg(In::Guide(GuideMap::Idleness, ..)) => topics::TOTAL_IDLENESS_IMAGE.name,
+            Incoming::Msg(In::Guide(which, ..)) => guide_topic(*which).name,
             Incoming::Msg(In::Claim(a, _)) => guidance
                 .as_ref()
                 .map_or(topics::CLAIM.name, |(_, _, c)| c.topic_of(*a)),
