@@ -54,6 +54,8 @@ fn across_the_link(
             "HETPATROL_LOG",
             "warn,hetpatrol_shell::history=info,hetpatrol_shell::latest=info",
         )
+        // Plain log lines, whose fields the test reads.
+        .env("NO_COLOR", "1")
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
@@ -74,29 +76,10 @@ fn across_the_link(
             println!("{l}");
         }
         if l.contains("hetpatrol_shell::latest") {
-            maps.push(plain(l));
+            maps.push(l.to_owned());
         }
     }
     Some((r, stdout, maps))
-}
-
-/// A log line without its terminal colours.
-fn plain(line: &str) -> String {
-    let mut out = String::with_capacity(line.len());
-    let mut chars = line.chars();
-    while let Some(c) = chars.next() {
-        if c == '\u{1b}' {
-            // An escape runs to its final letter (`ESC [ 2 m`).
-            for e in chars.by_ref() {
-                if e.is_ascii_alphabetic() {
-                    break;
-                }
-            }
-        } else {
-            out.push(c);
-        }
-    }
-    out
 }
 
 /// The `silent_s` field of a log line.
