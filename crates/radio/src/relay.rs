@@ -17,7 +17,9 @@ use crate::link::{Channel, Conditions, Link, Schedule};
 use crate::{Error, Host};
 
 /// Participant slots RustDDS announces itself to on a loopback (its
-/// `SPDP_LOCALHOST_PEER_COUNT`); participants beyond them are never found.
+/// `SPDP_LOCALHOST_PEER_COUNT`). The relay carries these slots' ports only, so a participant
+/// beyond them is never found from the other side (the discovery rendezvous of its own side
+/// does not cross the link).
 pub const SLOTS: u16 = 12;
 
 /// The RTPS unicast ports of participant slot `pid` in `domain` (RTPS 2.5 §9.6.2.3,

@@ -6,6 +6,8 @@
 //! * [`Discovery`] — domain id from `ROS_DOMAIN_ID` (or a test's own), discovery range
 //!   **loopback-only by default**, `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` to reach the LAN;
 //!   one [`ros2_client::Context`] (one DDS participant) per node.
+//! * [`rendezvous`] — how any number of loopback participants find each other without
+//!   multicast on `lo`, beyond the 12 participant slots RustDDS announces itself to.
 //! * [`RosArgs`] — `--ros-args` as rcl reads them: repeated `--params-file`, `-p name:=value`,
 //!   `-r __ns:=`, `-r __node:=`, topic remaps (also scoped `-r node:from:=to`) and
 //!   `--log-level [logger:=]level`; [`NodeSetup`] turns them (plus the shipped params file)
@@ -49,9 +51,11 @@ mod latest;
 mod node;
 pub mod parameters;
 pub mod qos;
+pub mod rendezvous;
 pub mod rosout;
 mod runtime;
 pub mod services;
+pub mod spdp;
 mod vehicle;
 pub mod wire;
 

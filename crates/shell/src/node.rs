@@ -158,10 +158,10 @@ impl NodeSetup {
     /// [`NodeSetup::ready`].
     ///
     /// RustDDS announces itself by unicast to the first 12 participant slots of the domain on
-    /// `127.0.0.1` only (when loopback has no multicast), so two participants that both got a
-    /// later slot never meet. A launcher therefore creates the hubs (world, estimator,
-    /// coordinator) first, waiting for `ready`, and the vehicles, which only talk to hubs,
-    /// after them.
+    /// `127.0.0.1` only (when loopback has no multicast); participants in later slots meet
+    /// through the [`rendezvous`](crate::rendezvous) within about a second. A launcher still
+    /// creates the hubs (world, estimator, coordinator) first, waiting for `ready`, so that
+    /// they take the low slots that every participant announces itself to at once.
     ///
     /// # Errors
     /// [`Error::Dds`].
