@@ -85,7 +85,11 @@ fn text(o: &Output) -> String {
 fn default_fleet(
     d: Discovery,
     rtf: u32,
-) -> (LaunchPlan, Shutdown, std::thread::JoinHandle<impl Sized>) {
+) -> (
+    LaunchPlan,
+    Shutdown,
+    std::thread::JoinHandle<anyhow::Result<hetpatrol::launch::LiveRun>>,
+) {
     let plan = LaunchPlan::load(
         None,
         &[
@@ -596,4 +600,51 @@ fn flatten(
             out.insert(prefix.to_owned(), other.clone());
         }
     }
+}
+
+/// A dozen ROS 2 tools opened before the fleet take the 12 participant slots RustDDS
+/// announces itself to, so every node of the fleet gets a later slot. The nodes still find
+/// each other (through the discovery rendezvous): the deterministic fleet runs, and every tool
+/// reads an estimate with measured cells, which the estimator has only once the world, the
+/// vehicles and it have met.
+#[test]
+fn a_fleet_started_after_a_dozen_ros_tools_runs_and_each_tool_reads_the_estimate() {
+    use std::io::BufRead;
+    let Some(py) = ros_python() else { return };
+    let d = domain();
+    let mut tools = Command::new(&py)
+        .arg(script("many_tools.py"))
+        .args(["12", "120"])
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("ROS_DOMAIN_ID", d.domain_id.to_string())
+        .env_remove("ROS_LOCALHOST_ONLY")
+        .env_remove("RMW_IMPLEMENTATION")
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufReader::new(tools.stdout.take().unwrap()).lines();
+    assert_eq!(lines.next().unwrap().unwrap(), "ready");
+    for pid in 0..12 {
+        let port = hetpatrol_shell::rendezvous::slot_port(d.domain_id, pid).unwrap();
+        assert!(
+            std::net::UdpSocket::bind((std::net::Ipv4Addr::LOCALHOST, port)).is_err(),
+            "slot {pid} is free: the tools did not take the first 12 slots"
+        );
+    }
+    // Lockstep, an event every 110 sim seconds or so at 25 times real time: it runs until
+    // every tool has read (Fast DDS matches some of them late on a loaded machine).
+    let (_, sd, fleet) = default_fleet(d, 25);
+    let seen = lines.next().expect("the tools' report").unwrap();
+    let status = tools.wait().unwrap();
+    sd.request();
+    match fleet.join().unwrap() {
+        Ok(_) => {}
+        Err(e) if e.to_string().contains("shutdown requested") => {}
+        other => panic!("the fleet did not run until stopped: {:?}", other.err()),
+    }
+    assert!(
+        status.success(),
+        "not every tool read a measured estimate: {seen}"
+    );
+    eprintln!("fleet of 10 participants after 12 rclpy tools: {seen}");
 }
