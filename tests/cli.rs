@@ -392,6 +392,20 @@ fn bad_input_gets_clear_errors() {
         ],
         "at most 12",
     );
+    // Static peers need the LAN range: they could not reach a loopback-only participant.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hetpatrol"))
+        .args(["launch", "--domain", "210"])
+        .env("ROS_STATIC_PEERS", "10.77.0.2")
+        .env_remove("ROS_AUTOMATIC_DISCOVERY_RANGE")
+        .env("HETPATROL_LOG", "warn")
+        .output()
+        .expect("run hetpatrol");
+    let err = stderr(&out);
+    assert!(
+        !out.status.success()
+            && err.contains("ROS_STATIC_PEERS needs ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET"),
+        "{err}"
+    );
 }
 
 /// `hetpatrol patrol --json` on the embedded lake: the report's schema, figures within their
