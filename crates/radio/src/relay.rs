@@ -29,6 +29,14 @@ pub fn ports_of_slot(domain: u16, pid: u16) -> [u16; 2] {
     [base + 10, base + 11]
 }
 
+/// Whether `d` is a discovery rendezvous' own announcement (`hetpatrol_shell::rendezvous`:
+/// RTPS, vendor id 0x01fe). Each side of the link has a rendezvous of its own; one side's
+/// announcement would only teach the other a locator, `127.0.0.1` and its port, that there
+/// names the other rendezvous. So the relay keeps them on their side.
+fn is_rendezvous_announcement(d: &[u8]) -> bool {
+    d.len() >= 8 && &d[..4] == b"RTPS" && d[6..8] == [0x01, 0xfe]
+}
+
 /// How long a held-back datagram waits for a later one before it goes anyway.
 const HOLD: Duration = Duration::from_millis(20);
 
@@ -105,6 +113,7 @@ impl Relay {
                         let mut buf = vec![0u8; 65_536];
                         while !stop.load(Ordering::Relaxed) {
                             let out = match inbound.recv(&mut buf) {
+                                Ok(n) if is_rendezvous_announcement(&buf[..n]) => continue,
                                 Ok(n) => {
                                     channel.pass(&link.conditions(), buf[..n].to_vec(), &link.stats)
                                 }
@@ -228,6 +237,12 @@ mod tests {
         let mut buf = [0u8; 16];
         let n = far_rx.recv(&mut buf).unwrap();
         assert_eq!(&buf[..n], b"to far");
+        // A rendezvous' announcement (vendor 0x01fe) stays on its side, uncounted.
+        tx.send_to(
+            b"RTPS\x02\x05\x01\xfe rest",
+            ("127.0.0.1", ports_of_slot(domain, 1)[1]),
+        )
+        .unwrap();
         let far_tx = far
             .run_in(|| UdpSocket::bind("127.0.0.1:0"))
             .unwrap()
@@ -237,6 +252,17 @@ mod tests {
             .unwrap();
         let n = near_rx.recv(&mut buf).unwrap();
         assert_eq!(&buf[..n], b"to near");
+        // what the far side read after "to far" was not the announcement
+        far_rx
+            .set_read_timeout(Some(Duration::from_millis(100)))
+            .unwrap();
+        assert!(
+            far_rx.recv(&mut buf).is_err(),
+            "carried a rendezvous announcement"
+        );
+        far_rx
+            .set_read_timeout(Some(Duration::from_millis(500)))
+            .unwrap();
         // The far side's slots are taken here: a participant would skip them.
         assert!(UdpSocket::bind(("127.0.0.1", ports_of_slot(domain, 1)[0])).is_err());
         std::thread::sleep(Duration::from_millis(800));
