@@ -17,47 +17,11 @@ use hetpatrol::launch::{run_in_process, LaunchPlan};
 use hetpatrol_grid::{Cell, LatLon};
 use hetpatrol_shell::{Discovery, NodeSetup, Shutdown};
 
+use crate::util::{ros_python, script, text};
+
 fn domain() -> Discovery {
     static NEXT: AtomicU16 = AtomicU16::new(140);
     Discovery::localhost(NEXT.fetch_add(1, Ordering::SeqCst))
-}
-
-/// The venv's interpreter, or `None` (with a note) when `HETPATROL_ROS_PYTHON` is unset.
-fn ros_python() -> Option<PathBuf> {
-    hetpatrol_shell::init_test_logging("warn");
-    let Some(py) = std::env::var_os("HETPATROL_ROS_PYTHON") else {
-        // CI runs scripts/test, which always provides the peer: a skip there would hide a
-        // broken set-up.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "HETPATROL_ROS_PYTHON is not set under CI: the interop tests must run there"
-        );
-        eprintln!(
-            "skipping the rclpy interop test: HETPATROL_ROS_PYTHON is not set (run scripts/setup-ros-venv and export it)"
-        );
-        return None;
-    };
-    let py = PathBuf::from(py);
-    let check = Command::new(&py)
-        .args([
-            "-c",
-            "import rclpy, std_msgs.msg, nav_msgs.msg, geometry_msgs.msg, sensor_msgs.msg, hetpatrol_msgs.msg, mavros_msgs.msg",
-        ])
-        .output()
-        .unwrap_or_else(|e| panic!("HETPATROL_ROS_PYTHON={} cannot run: {e}", py.display()));
-    assert!(
-        check.status.success(),
-        "HETPATROL_ROS_PYTHON={} cannot import rclpy, hetpatrol_msgs and mavros_msgs (rerun scripts/setup-ros-venv): {}",
-        py.display(),
-        String::from_utf8_lossy(&check.stderr)
-    );
-    Some(py)
-}
-
-fn script(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/interop")
-        .join(name)
 }
 
 fn rclpy(py: &PathBuf, d: Discovery, name: &str, args: &[String]) -> Output {
@@ -70,14 +34,6 @@ fn rclpy(py: &PathBuf, d: Discovery, name: &str, args: &[String]) -> Output {
         .env_remove("RMW_IMPLEMENTATION")
         .output()
         .unwrap_or_else(|e| panic!("running {name}: {e}"))
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
 }
 
 /// The default fleet (seed 10000, the miopic estimate) at `rtf` times real time on `d`, in
@@ -600,51 +556,4 @@ fn flatten(
             out.insert(prefix.to_owned(), other.clone());
         }
     }
-}
-
-/// A dozen ROS 2 tools opened before the fleet take the 12 participant slots RustDDS
-/// announces itself to, so every node of the fleet gets a later slot. The nodes still find
-/// each other (through the discovery rendezvous): the deterministic fleet runs, and every tool
-/// reads an estimate with measured cells, which the estimator has only once the world, the
-/// vehicles and it have met.
-#[test]
-fn a_fleet_started_after_a_dozen_ros_tools_runs_and_each_tool_reads_the_estimate() {
-    use std::io::BufRead;
-    let Some(py) = ros_python() else { return };
-    let d = domain();
-    let mut tools = Command::new(&py)
-        .arg(script("many_tools.py"))
-        .args(["12", "120"])
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("ROS_DOMAIN_ID", d.domain_id.to_string())
-        .env_remove("ROS_LOCALHOST_ONLY")
-        .env_remove("RMW_IMPLEMENTATION")
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = std::io::BufReader::new(tools.stdout.take().unwrap()).lines();
-    assert_eq!(lines.next().unwrap().unwrap(), "ready");
-    for pid in 0..12 {
-        let port = hetpatrol_shell::rendezvous::slot_port(d.domain_id, pid).unwrap();
-        assert!(
-            std::net::UdpSocket::bind((std::net::Ipv4Addr::LOCALHOST, port)).is_err(),
-            "slot {pid} is free: the tools did not take the first 12 slots"
-        );
-    }
-    // Lockstep, an event every 110 sim seconds or so at 25 times real time: it runs until
-    // every tool has read (Fast DDS matches some of them late on a loaded machine).
-    let (_, sd, fleet) = default_fleet(d, 25);
-    let seen = lines.next().expect("the tools' report").unwrap();
-    let status = tools.wait().unwrap();
-    sd.request();
-    match fleet.join().unwrap() {
-        Ok(_) => {}
-        Err(e) if e.to_string().contains("shutdown requested") => {}
-        other => panic!("the fleet did not run until stopped: {:?}", other.err()),
-    }
-    assert!(
-        status.success(),
-        "not every tool read a measured estimate: {seen}"
-    );
-    eprintln!("fleet of 10 participants after 12 rclpy tools: {seen}");
 }

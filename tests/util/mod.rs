@@ -302,3 +302,51 @@ pub fn online_between(rows: &[MetricsRow], a: f64, b: f64) -> Vec<(u32, u32)> {
         .map(|r| (r.asvs_online, r.drones_online))
         .collect()
 }
+
+/// The venv's interpreter, or `None` (with a note) when `HETPATROL_ROS_PYTHON` is unset.
+pub fn ros_python() -> Option<PathBuf> {
+    hetpatrol_shell::init_test_logging("warn");
+    let Some(py) = std::env::var_os("HETPATROL_ROS_PYTHON") else {
+        // CI runs scripts/test, which always provides the peer: a skip there would hide a
+        // broken set-up.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "HETPATROL_ROS_PYTHON is not set under CI: the interop tests must run there"
+        );
+        eprintln!(
+            "skipping the rclpy interop test: HETPATROL_ROS_PYTHON is not set (run scripts/setup-ros-venv and export it)"
+        );
+        return None;
+    };
+    let py = PathBuf::from(py);
+    let check = Command::new(&py)
+        .args([
+            "-c",
+            "import rclpy, std_msgs.msg, nav_msgs.msg, geometry_msgs.msg, sensor_msgs.msg, hetpatrol_msgs.msg, mavros_msgs.msg",
+        ])
+        .output()
+        .unwrap_or_else(|e| panic!("HETPATROL_ROS_PYTHON={} cannot run: {e}", py.display()));
+    assert!(
+        check.status.success(),
+        "HETPATROL_ROS_PYTHON={} cannot import rclpy, hetpatrol_msgs and mavros_msgs (rerun scripts/setup-ros-venv): {}",
+        py.display(),
+        String::from_utf8_lossy(&check.stderr)
+    );
+    Some(py)
+}
+
+/// A script of the rclpy peer, under `tests/interop`.
+pub fn script(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/interop")
+        .join(name)
+}
+
+/// A process's stdout and stderr, as text.
+pub fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
