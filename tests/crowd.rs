@@ -9,14 +9,13 @@
 #![allow(clippy::unwrap_used)]
 
 use std::io::BufRead;
-use std::process::Command;
 
 use hetpatrol::launch::{run_in_process, LaunchPlan};
 use hetpatrol_shell::{Discovery, Shutdown};
 
 mod util;
 
-use util::{ros_python, script};
+use util::{rclpy_command, ros_python};
 
 /// A dozen ROS 2 tools opened before the fleet take the 12 participant slots RustDDS
 /// announces itself to, so every node of the fleet gets a later slot. The nodes still find
@@ -31,13 +30,8 @@ fn a_fleet_started_after_a_dozen_ros_tools_runs_and_each_tool_reads_the_estimate
     // they take the slots in turn.
     let mut tools = Vec::new();
     for _ in 0..12 {
-        let mut tool = Command::new(&py)
-            .arg(script("many_tools.py"))
+        let mut tool = rclpy_command(&py, d.domain_id, "many_tools.py")
             .args(["1", "120"])
-            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-            .env("ROS_DOMAIN_ID", d.domain_id.to_string())
-            .env_remove("ROS_LOCALHOST_ONLY")
-            .env_remove("RMW_IMPLEMENTATION")
             .stdout(std::process::Stdio::piped())
             .spawn()
             .unwrap();

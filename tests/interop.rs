@@ -17,21 +17,16 @@ use hetpatrol::launch::{run_in_process, LaunchPlan};
 use hetpatrol_grid::{Cell, LatLon};
 use hetpatrol_shell::{Discovery, NodeSetup, Shutdown};
 
-use crate::util::{ros_python, script, text};
+use crate::util::{rclpy_command, ros_python, script, text};
 
 fn domain() -> Discovery {
     static NEXT: AtomicU16 = AtomicU16::new(140);
     Discovery::localhost(NEXT.fetch_add(1, Ordering::SeqCst))
 }
 
-fn rclpy(py: &PathBuf, d: Discovery, name: &str, args: &[String]) -> Output {
-    Command::new(py)
-        .arg(script(name))
+fn rclpy(py: &std::path::Path, d: Discovery, name: &str, args: &[String]) -> Output {
+    rclpy_command(py, d.domain_id, name)
         .args(args)
-        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        .env("ROS_DOMAIN_ID", d.domain_id.to_string())
-        .env_remove("ROS_LOCALHOST_ONLY")
-        .env_remove("RMW_IMPLEMENTATION")
         .output()
         .unwrap_or_else(|e| panic!("running {name}: {e}"))
 }

@@ -335,6 +335,19 @@ pub fn ros_python() -> Option<PathBuf> {
     Some(py)
 }
 
+/// The rclpy peer running script `name` on `domain`, loopback only
+/// (`ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`), with Fast DDS, whatever the caller's
+/// environment says.
+pub fn rclpy_command(py: &std::path::Path, domain: u16, name: &str) -> Command {
+    let mut c = Command::new(py);
+    c.arg(script(name))
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env_remove("ROS_LOCALHOST_ONLY")
+        .env_remove("RMW_IMPLEMENTATION");
+    c
+}
+
 /// A script of the rclpy peer, under `tests/interop`.
 pub fn script(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -136,13 +136,7 @@ impl Discovery {
             // Refused with its reason by `from_env`; here an unreadable list is no peers.
             Range::Subnet => static_peers_from_env().unwrap_or_default(),
         };
-        crate::rendezvous::ensure(
-            self.domain_id,
-            crate::rendezvous::Reach {
-                every_interface: !static_peers.is_empty(),
-                static_peers,
-            },
-        );
+        crate::rendezvous::ensure(self.domain_id, static_peers);
         let dp = builder
             .build()
             .map_err(|e| Error::Dds(format!("creating a participant: {e}")))?;

@@ -102,8 +102,6 @@ pub struct Rendezvous {
     static_peers: Vec<Ipv4Addr>,
     sn: u32,
     next_refresh: Option<Instant>,
-    /// Announcements passed on, since the start.
-    pub passed_on: u64,
 }
 
 /// A datagram to send, and where.
@@ -126,7 +124,6 @@ impl Rendezvous {
             static_peers,
             sn: 0,
             next_refresh: None,
-            passed_on: 0,
         }
     }
 
@@ -194,7 +191,7 @@ impl Rendezvous {
                 for other in self.peers.values().filter(|o| o.fresh(now) && o.local) {
                     if local {
                         out.extend(at.iter().map(|&to| (to, other.datagram.clone())));
-                    } else if other.local {
+                    } else {
                         out.extend(
                             self.static_peer_ports(from)
                                 .map(|to| (to, other.datagram.clone())),
@@ -244,7 +241,7 @@ impl Rendezvous {
     /// whose announcement came from a loopback address for one on its own host, and would
     /// then send to its advertised `127.0.0.1`, that is to itself. They reach this machine's
     /// first 32 slots directly, from the peer host's rendezvous.
-    fn pass_on(&mut self, prefix: &Prefix) -> Vec<Send> {
+    fn pass_on(&self, prefix: &Prefix) -> Vec<Send> {
         let Some(p) = self.peers.get(prefix).filter(|p| p.local) else {
             return Vec::new();
         };
@@ -255,7 +252,6 @@ impl Rendezvous {
             .flat_map(|(_, o)| o.at.iter().map(|&to| (to, p.datagram.clone())))
             .collect();
         out.extend(self.to_static_peers(prefix));
-        self.passed_on += out.len() as u64;
         out
     }
 
@@ -290,15 +286,6 @@ impl Rendezvous {
     }
 }
 
-/// Where a rendezvous listens and whom besides this machine it tells.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Reach {
-    /// Listen on every interface (`SUBNET`), not on loopback only.
-    pub every_interface: bool,
-    /// The static peer hosts (`ROS_STATIC_PEERS`).
-    pub static_peers: Vec<Ipv4Addr>,
-}
-
 /// The (domain, network namespace) pairs this process runs a candidate for.
 static CANDIDATES: Mutex<BTreeSet<(u16, u64)>> = Mutex::new(BTreeSet::new());
 
@@ -310,8 +297,9 @@ fn network_namespace() -> u64 {
 
 /// Runs a rendezvous candidate for `domain` in this process and the caller's network
 /// namespace, once; a no-op after the first call for them, and when
-/// `HETPATROL_RENDEZVOUS=off`.
-pub fn ensure(domain: u16, reach: Reach) {
+/// `HETPATROL_RENDEZVOUS=off`. With `static_peers` (`ROS_STATIC_PEERS`) named, it listens on
+/// every interface, for their rendezvous; without, on loopback only.
+pub fn ensure(domain: u16, static_peers: Vec<Ipv4Addr>) {
     if std::env::var("HETPATROL_RENDEZVOUS").is_ok_and(|v| v.eq_ignore_ascii_case("off")) {
         return;
     }
@@ -325,15 +313,15 @@ pub fn ensure(domain: u16, reach: Reach) {
     // A thread starts in its creator's network namespace: the caller's.
     let spawned = std::thread::Builder::new()
         .name(format!("rendezvous {domain}"))
-        .spawn(move || candidate(domain, &reach));
+        .spawn(move || candidate(domain, &static_peers));
     if let Err(e) = spawned {
         tracing::warn!(domain, "no discovery rendezvous candidate: {e}");
         running.remove(&key);
     }
 }
 
-fn candidate(domain: u16, reach: &Reach) {
-    let bind_at = if reach.every_interface {
+fn candidate(domain: u16, static_peers: &[Ipv4Addr]) {
+    let bind_at = if !static_peers.is_empty() {
         Ipv4Addr::UNSPECIFIED
     } else {
         Ipv4Addr::LOCALHOST
@@ -348,7 +336,7 @@ fn candidate(domain: u16, reach: &Reach) {
                     port = at.port(),
                     "serving as the discovery rendezvous"
                 );
-                if let Err(e) = serve(&socket, domain, at, reach) {
+                if let Err(e) = serve(&socket, domain, at, static_peers) {
                     tracing::warn!(domain, "the discovery rendezvous stopped: {e}");
                 }
             }
@@ -399,9 +387,14 @@ fn fresh_prefix() -> Prefix {
     p
 }
 
-fn serve(socket: &UdpSocket, domain: u16, at: SocketAddrV4, reach: &Reach) -> std::io::Result<()> {
+fn serve(
+    socket: &UdpSocket,
+    domain: u16,
+    at: SocketAddrV4,
+    static_peers: &[Ipv4Addr],
+) -> std::io::Result<()> {
     socket.set_read_timeout(Some(Duration::from_millis(100)))?;
-    let mut rendezvous = Rendezvous::new(fresh_prefix(), domain, at, reach.static_peers.clone());
+    let mut rendezvous = Rendezvous::new(fresh_prefix(), domain, at, static_peers.to_vec());
     let mut buf = vec![0u8; 65_536];
     let mut next_tick = Instant::now();
     loop {
@@ -428,7 +421,7 @@ fn serve(socket: &UdpSocket, domain: u16, at: SocketAddrV4, reach: &Reach) -> st
         }
         for (to, datagram) in sends {
             // The core sends only to loopback and the static peers; this is the last guard.
-            if to.ip().is_loopback() || reach.static_peers.contains(to.ip()) {
+            if to.ip().is_loopback() || static_peers.contains(to.ip()) {
                 let _ = socket.send_to(&datagram, to);
             }
         }

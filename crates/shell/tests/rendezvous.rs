@@ -8,7 +8,7 @@
 use std::net::{Ipv4Addr, SocketAddrV4, UdpSocket};
 use std::time::{Duration, Instant};
 
-use hetpatrol_shell::rendezvous::{self, slot_port, Reach};
+use hetpatrol_shell::rendezvous::{self, slot_port};
 use hetpatrol_shell::spdp;
 use rustdds::{
     DomainParticipant, DomainParticipantBuilder, QosPolicyBuilder, RTPSEntity, TopicKind,
@@ -131,7 +131,7 @@ fn sees_probe_writer(p: &DomainParticipant, within: Duration) -> bool {
 
 #[test]
 fn participants_beyond_the_twelfth_slot_meet_through_the_rendezvous() {
-    rendezvous::ensure(MEET, Reach::default());
+    rendezvous::ensure(MEET, Vec::new());
     let t0 = Instant::now();
     assert!(
         beyond_the_slots(MEET, Duration::from_secs(15)),
@@ -190,13 +190,7 @@ fn across_a_link(static_peers: bool, within: Duration) -> Option<bool> {
     let on = |host: &hetpatrol_radio::Host, peer: [u8; 4]| {
         host.run_in(move || {
             if static_peers {
-                rendezvous::ensure(
-                    PEERS,
-                    Reach {
-                        every_interface: true,
-                        static_peers: vec![Ipv4Addr::from(peer)],
-                    },
-                );
+                rendezvous::ensure(PEERS, vec![Ipv4Addr::from(peer)]);
             }
             // SUBNET: every interface, as ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET gives.
             DomainParticipantBuilder::new(PEERS)
